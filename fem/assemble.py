@@ -81,9 +81,9 @@ def ceramic_index(part) -> int | None:
 
 def _tie_transform(n_shell: int, offsets: dict, sizes: dict, ties, shell_mesh) -> tuple[sp.csr_matrix, np.ndarray]:
     """T_tie (n_phys × n_indep): tied solid DOFs follow the shell surface point; returns T and the
-    indices (in physical numbering) of the independent DOFs (columns)."""
+    indices (in physical numbering) of the independent DOFs (columns). ``sizes``: DOFs per part."""
     from fem.shell import surface_point_map
-    n_phys = n_shell + sum(3 * s for s in sizes.values())
+    n_phys = n_shell + sum(sizes.values())
     dependent = np.zeros(n_phys, bool)
     rows, cols, vals = [], [], []
     seen = set()
@@ -109,6 +109,29 @@ def _tie_transform(n_shell: int, offsets: dict, sizes: dict, ties, shell_mesh) -
     C = np.concatenate(cols)
     # tied rows reference shell DOFs (physical index == column index for the shell block)
     return sp.csr_matrix((np.concatenate(vals), (R, C)), shape=(n_phys, indep.size)), indep
+
+
+def _base_superelement(part, case, ties, cutoff_hz):
+    """Craig–Bampton superelement of the base part (``fem.superelement``) on the nodes it shares
+    with the wall (its tie set), clamped on its ``clamp`` face; the ties re-indexed onto the
+    superelement's interface nodes (its local DOFs 3·j + c, j the interface index)."""
+    import dataclasses
+
+    from fem.progress import stage
+    from fem.superelement import part_superelement
+    own = [t for t in ties if t.solid_part == part.name]
+    if not own:
+        raise GyrofemInputError(f"solid part '{part.name}': a superelement needs a tie set to the shell")
+    iface = np.unique(np.concatenate([np.asarray(t.solid_nodes, dtype=np.int64) for t in own]))
+    clamp = _face_nodes(part, "clamp") if ("clamp" in part.face_sets or "clamp" in part.node_sets) else np.zeros(0, np.int64)
+    with stage(f"base superelement ({len(part.points)} nodes -> {iface.size} interface nodes + modes below "
+               f"{cutoff_hz:g} Hz)"):
+        se = part_superelement(part, case.material(part.material), iface, clamp, cutoff_hz)
+    local = -np.ones(len(part.points), np.int64)
+    local[se.interface_nodes] = np.arange(len(se.interface_nodes))
+    new_ties = [dataclasses.replace(t, solid_nodes=local[np.asarray(t.solid_nodes, dtype=np.int64)])
+                if t.solid_part == part.name else t for t in ties]
+    return se, new_ties
 
 
 def _glue_coincident(parts, offsets, tol) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -155,16 +178,29 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
         if sup.kind == "springs":
             Ks = Ks + edge_springs(shell_mesh, edge, sup.k_u, sup.k_v, sup.k_w, sup.k_rot)
     parts = list(resonator_mesh.solids)
+    ties = list(resonator_mesh.ties)
+    superelements = {}
+    base = getattr(case, "base", None)
+    if base is not None and base.model == "superelement":
+        for p in parts:
+            if p.name == "base" and p.poling is None:
+                superelements[p.name], ties = _base_superelement(p, case, ties, base.superelement_cutoff_hz)
     offsets, sizes = {}, {}
     off = n_shell
     for p in parts:
-        offsets[p.name], sizes[p.name] = off, len(p.points)
-        off += 3 * len(p.points)
+        ndof_p = superelements[p.name].ndof if p.name in superelements else 3 * len(p.points)
+        offsets[p.name], sizes[p.name] = off, ndof_p
+        off += ndof_p
     n_phys = off
     blocks_K, blocks_M, blocks_G = [Ks], [Ms], [Gs]
     ceramics = {}
     with stage(f"assembling {len(parts)} solid part(s)"):
         for p in parts:
+            if p.name in superelements:
+                se = superelements[p.name]
+                blocks_K.append(sp.csr_matrix(se.K)); blocks_M.append(sp.csr_matrix(se.M))
+                blocks_G.append(sp.csr_matrix(se.G))
+                continue
             mat = case.material(p.material)
             mats = assemble_solid(p.points, p.elements, mat, p.poling)
             blocks_K.append(mats.K); blocks_M.append(mats.M); blocks_G.append(mats.G)
@@ -194,8 +230,9 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
         if extra:
             K = (K + sum(extra)).tocsr()
     # constraints: ties (+ glue of coincident steel solids), shell supports, solid clamp
-    T_tie, indep = _tie_transform(n_shell, offsets, sizes, resonator_mesh.ties, shell_mesh)
-    glue = _glue_coincident(parts, offsets, tol=1e-9 * max(1.0, float(np.ptp(shell_mesh.mid))))
+    T_tie, indep = _tie_transform(n_shell, offsets, sizes, ties, shell_mesh)
+    glue = _glue_coincident([p for p in parts if p.name not in superelements], offsets,
+                            tol=1e-9 * max(1.0, float(np.ptp(shell_mesh.mid))))
     if glue:
         col_of = -np.ones(n_phys, np.int64)
         col_of[indep] = np.arange(indep.size)
@@ -220,6 +257,8 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
     solid_cols = indep[indep >= n_shell]
     clamp = np.zeros(n_phys, bool)
     for p in parts:
+        if p.name in superelements:
+            continue                    # its clamp is inside the superelement
         if "clamp" in p.face_sets or "clamp" in p.node_sets:
             nodes = _face_nodes(p, "clamp")
             clamp[offsets[p.name] + (3 * nodes[:, None] + np.arange(3)).ravel()] = True
@@ -260,6 +299,14 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
         "shell_points": shell_mesh.mid, "wiring": W,
         "electrode_theta": theta_el_r, "electrode_capacitance": C_el,
     }
+    if superelements:
+        dof_info["superelements"] = {name: {
+            "interface_nodes": int(len(se.interface_nodes)), "modes": int(se.n_modes),
+            "cutoff_hz": se.cutoff_hz, "symmetry_order": int(se.symmetry_order),
+            "mode_frequencies_hz": [float(f) for f in np.sort(se.mode_frequencies_hz)],
+            "generation_s": float(se.meta.get("generation_s", 0.0)), "cache_hit": bool(se.meta.get("cache_hit", False)),
+            "solid_dofs_replaced": int(3 * len(next(p for p in parts if p.name == name).points))}
+            for name, se in superelements.items()}
     meta = {"quality_factor": getattr(case.damping, "quality_factor", None), "case": case.name,
             "n_physical_dofs": n_phys}
     return FEModel(M=Mr, K=Kr, G=Gr, theta=np.asarray(theta), capacitance=C, net_names=names, net_roles=roles,

@@ -85,6 +85,11 @@ class BaseDisk:
     stem_radius: float
     stem_length: float
     material: str = "steel"
+    #: "superelement": the base is condensed once onto the wall's foot (exact statics + every
+    #: fixed-interface mode below ``superelement_cutoff_hz``; fem/superelement.py); "solid": the
+    #: full hexahedral base in every solve
+    model: str = "superelement"
+    superelement_cutoff_hz: float = 2.0e5
 
 
 @dataclass(frozen=True)
@@ -880,12 +885,15 @@ def load_case_text(text: str, source: str = "<text>") -> Case:
     supports = Supports(_read_support(st, "base", cyl, youngs), _read_support(st, "lip", cyl, youngs))
 
     base = None
-    bt = root.table("base", ("disk_thickness", "stem_radius", "stem_length", "material"))
+    bt = root.table("base", ("disk_thickness", "stem_radius", "stem_length", "material", "model",
+                             "superelement_cutoff_hz"))
     if supports.base.kind == "base-disk":
         base = BaseDisk(bt.number("disk_thickness", 6.0e-3, positive=True, unit="m"),
                         bt.number("stem_radius", 4.5e-3, positive=True, unit="m"),
                         bt.number("stem_length", 3.0e-3, positive=True, unit="m"),
-                        _material_name(bt, "material", "steel", overrides))
+                        _material_name(bt, "material", "steel", overrides),
+                        bt.string("model", "superelement", choices=("superelement", "solid")),
+                        bt.number("superelement_cutoff_hz", 2.0e5, positive=True, unit="Hz"))
         if base.stem_radius >= 0.95 * cyl.inner_radius:
             bt.fail("stem_radius", f"stem radius {base.stem_radius:g} m must be below the wall's inner radius "
                                    f"{cyl.inner_radius:g} m (by 5 %)")

@@ -1,0 +1,448 @@
+"""Craig–Bampton superelement of a cyclically symmetric elastic part (the solid base disk + stem).
+
+Why: the base of the reference device is 3-D (53 k of its 69 k DOFs) and its sparse factor fills
+20× more than the whole wall; every analysis (modes, harmonic, reduction, each electrical
+condition) refactorizes it. The base is linear, steel and never imperfect, so — as an ANSYS
+"substructure generation pass" — it is condensed once onto the DOFs it shares with the wall and
+reused everywhere. Nothing else of the model is approximated.
+
+Craig–Bampton (fixed-interface) reduction of a part with interface DOFs b and interior DOFs i
+(clamped DOFs removed), exact in statics::
+
+    u_i = Ψ u_b + Φ η,     Ψ = −K_ii⁻¹ K_ib,     K_ii Φ = M_ii Φ Λ,  Φᵀ M_ii Φ = I
+
+    K̂ = [S 0; 0 Λ],  S = K_bb + K_bi Ψ        (the exact static condensation, Schur complement)
+    M̂ = [M_bb + Ψᵀ M_ib + M_bi Ψ + Ψᵀ M_ii Ψ,  (M_bi + Ψᵀ M_ii) Φ;  sym.,  I]
+    Ĝ = the same congruence of the skew gyroscopic matrix (rotation about the part's axis z).
+
+Units: u [m], η [m·√kg] (mass-normalised), K [N/m], M, G [kg]. Φ keeps every fixed-interface
+mode below ``cutoff_hz``; the truncation error of a system mode at ω is O(Σ_dropped (ω/ω_j)²)
+times its modal participation (statics are exact). :func:`craig_bampton_dense` is the textbook
+version on the whole part (tests, small parts).
+
+Cyclic symmetry (what makes the generation pass cheap): the base mesh is N-fold symmetric about z
+(N = V = elements-around/6, ``meshes/base.py``) and steel is isotropic, so K, M and G commute with
+the rotation Q by α = 2π/N (node permutation × rotation of the displacement components). The
+real isotypic subspaces H_k (k = 0 … ⌊N/2⌋: harmonic k and N − k together) are invariant, and an
+orthonormal basis of each is built orbit by orbit: a node orbit a_0 … a_{N−1} (a_{j+1} = Q a_j)
+with the rotated-frame component vectors b_{j,c} = R^j e_c gives
+
+    k = 0:          Σ_j b_{j,c} / √N
+    0 < k < N/2:    √(2/N) Σ_j cos(kjα) b_{j,c},   √(2/N) Σ_j sin(kjα) b_{j,c}
+    k = N/2:        Σ_j (−1)^j b_{j,c} / √N
+
+(nodes on the axis: their z component is in H_0, x and y in H_1). With V = [V_0 … V_⌊N/2⌋]
+orthogonal, VᵀKV is block diagonal, so each block is reduced on its own (an n/N- or
+2n/N-DOF 3-D problem instead of the n-DOF one) and the superelement is reassembled exactly:
+S = Σ_k W_k S_k W_kᵀ with W_k the interface rows of V_k (and likewise M̂, Ĝ). The symmetry is
+detected from the mesh (points and elements mapped onto themselves) and checked on the
+assembled matrices (‖QK − KQ‖ on random vectors); a part without it is reduced directly.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from fem.errors import GyrofemInputError
+
+#: format of the cached generation-pass files (bump when the content or its meaning changes)
+CACHE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Superelement:
+    """Reduced matrices of a part on [u_B (3 per interface node, Cartesian), η].
+
+    ``interface_nodes``: the part's node indices whose 3 DOFs come first (in that order);
+    ``K``, ``M``, ``G``: dense (3 n_B + n_η)² [N/m, kg, kg]; ``mode_frequencies_hz``: the kept
+    fixed-interface modes (ascending within each harmonic block, ``mode_harmonics`` their k)."""
+
+    interface_nodes: np.ndarray
+    K: np.ndarray
+    M: np.ndarray
+    G: np.ndarray
+    mode_frequencies_hz: np.ndarray
+    mode_harmonics: np.ndarray
+    cutoff_hz: float
+    symmetry_order: int
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n_interface_dofs(self) -> int:
+        return 3 * len(self.interface_nodes)
+
+    @property
+    def n_modes(self) -> int:
+        return len(self.mode_frequencies_hz)
+
+    @property
+    def ndof(self) -> int:
+        return self.K.shape[0]
+
+
+# --------------------------------------------------------------------------- cyclic symmetry
+def _rotation(alpha: float) -> np.ndarray:
+    c, s = math.cos(alpha), math.sin(alpha)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotation_permutation(points: np.ndarray, elements: np.ndarray, order: int, tol: float) -> np.ndarray | None:
+    """P with points[P[j]] = R(2π/order) points[j] for every node, or None if the mesh (points and
+    the element node sets) is not invariant under that rotation about z."""
+    from scipy.spatial import cKDTree
+    if order < 2:
+        return None
+    rotated = points @ _rotation(2 * math.pi / order).T
+    d, P = cKDTree(points).query(rotated, distance_upper_bound=tol)
+    if not np.all(np.isfinite(d)) or np.unique(P).size != P.size:
+        return None
+    mapped = np.sort(P[elements], axis=1)
+    own = np.sort(elements, axis=1)
+    key = lambda a: np.ascontiguousarray(a).view([("", a.dtype)] * a.shape[1]).ravel()  # noqa: E731
+    if not np.array_equal(np.sort(key(mapped)), np.sort(key(own))):
+        return None
+    return P.astype(np.int64)
+
+
+def symmetry_order(points: np.ndarray, elements: np.ndarray, candidates=None, tol: float | None = None):
+    """Largest N (among ``candidates``, default 2 … 96) for which the mesh is N-fold symmetric about
+    z; returns (N, P) or (1, None)."""
+    points = np.asarray(points, float)
+    elements = np.asarray(elements, np.int64)
+    if tol is None:
+        tol = 1e-9 * max(1.0, float(np.ptp(points, axis=0).max())) + 1e-12
+    r = np.hypot(points[:, 0], points[:, 1])
+    n_off = int(np.sum(r > tol))
+    cands = sorted(candidates if candidates is not None else range(2, 97), reverse=True)
+    for N in cands:
+        if n_off % N:
+            continue
+        P = rotation_permutation(points, elements, N, tol)
+        if P is not None:
+            return N, P
+    return 1, None
+
+
+def _orbits(P: np.ndarray, N: int, on_axis: np.ndarray) -> np.ndarray:
+    """(n_orbits, N) node orbits a_0, Q a_0, … of the off-axis nodes (a_0 = smallest index)."""
+    n = P.size
+    seen = on_axis.copy()
+    rows = []
+    for a in range(n):
+        if seen[a]:
+            continue
+        orb = [a]
+        for _ in range(N - 1):
+            orb.append(int(P[orb[-1]]))
+        if orb[-1] == a or P[orb[-1]] != a or len(set(orb)) != N:
+            raise RuntimeError("rotation permutation has an orbit shorter than the symmetry order")
+        seen[orb] = True
+        rows.append(orb)
+    return np.asarray(rows, dtype=np.int64).reshape(-1, N)
+
+
+@dataclass(frozen=True)
+class CyclicBasis:
+    """Orthogonal V (n_dof × n_dof, sparse) whose column blocks span the invariant subspaces H_k.
+
+    ``block[c]`` = harmonic k of column c; ``node[c]`` = a node of the orbit the column lives on
+    (its orbit's a_0, or the axis node)."""
+
+    V: sp.csc_matrix
+    block: np.ndarray
+    node: np.ndarray
+    order: int
+
+
+def cyclic_basis(n_nodes: int, P: np.ndarray, N: int, on_axis: np.ndarray) -> CyclicBasis:
+    """:class:`CyclicBasis` of the 3-DOF-per-node field (module docstring)."""
+    orbits = _orbits(P, N, on_axis)
+    n_orb = len(orbits)
+    alpha = 2 * math.pi / N
+    Rj = np.stack([_rotation(j * alpha) for j in range(N)])          # (N, 3, 3)
+    j = np.arange(N)
+    funcs = []                                                        # (k, weights over j)
+    funcs.append((0, np.full(N, 1 / math.sqrt(N))))
+    for k in range(1, (N + 1) // 2):
+        funcs.append((k, math.sqrt(2 / N) * np.cos(k * j * alpha)))
+        funcs.append((k, math.sqrt(2 / N) * np.sin(k * j * alpha)))
+    if N % 2 == 0:
+        funcs.append((N // 2, (-1.0) ** j / math.sqrt(N)))
+    rows, cols, vals, blocks, nodes = [], [], [], [], []
+    col = 0
+    # generic orbits: column (orbit, func, c) ; entries rows 3 a_j + d, values w_j (R^j)_{dc}
+    for k, w in funcs:
+        for c in range(3):
+            val = w[None, :, None] * Rj[None, :, :, c]                # (1, N, 3)
+            val = np.broadcast_to(val, (n_orb, N, 3))
+            r = 3 * orbits[:, :, None] + np.arange(3)[None, None, :]  # (n_orb, N, 3)
+            cc = col + np.arange(n_orb)
+            rows.append(r.ravel()); cols.append(np.repeat(cc, N * 3)); vals.append(val.ravel())
+            blocks.append(np.full(n_orb, k)); nodes.append(orbits[:, 0])
+            col += n_orb
+    axis = np.flatnonzero(on_axis)
+    for comp, k in ((2, 0), (0, 1 if N > 1 else 0), (1, 1 if N > 1 else 0)):
+        if N == 2 and comp < 2:
+            k = 1
+        rows.append(3 * axis + comp); cols.append(col + np.arange(axis.size)); vals.append(np.ones(axis.size))
+        blocks.append(np.full(axis.size, k)); nodes.append(axis)
+        col += axis.size
+    n = 3 * n_nodes
+    if col != n:
+        raise RuntimeError(f"cyclic basis has {col} columns for {n} DOFs")
+    V = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    block = np.concatenate(blocks)
+    order = np.argsort(block, kind="stable")
+    return CyclicBasis(V=V[:, order].tocsc(), block=block[order], node=np.concatenate(nodes)[order], order=N)
+
+
+def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
+    """max over 3 random vectors of ‖Q A x − A Q x‖ / ‖A x‖ for the symmetry operator Q."""
+    rng = np.random.default_rng(0) if rng is None else rng
+    R = _rotation(2 * math.pi / N)
+    n_nodes = P.size
+
+    def Q(x):
+        y = np.empty_like(x)
+        y.reshape(n_nodes, 3)[P] = x.reshape(n_nodes, 3) @ R.T
+        return y
+
+    worst = 0.0
+    for _ in range(3):
+        x = rng.standard_normal(3 * n_nodes)
+        ax = A @ x
+        worst = max(worst, float(np.linalg.norm(Q(ax) - A @ Q(x)) / np.linalg.norm(ax)))
+    return worst
+
+
+# --------------------------------------------------------------------------- Craig–Bampton
+def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float, start: int = 12):
+    """All eigenpairs of K_ii φ = λ M_ii φ with f < cutoff (mass-normalised), by shift-invert
+    Lanczos at σ = 0 reusing ``factor`` (nev doubled until the largest found exceeds the cutoff)."""
+    import scipy.sparse.linalg as spla
+    n = K_ii.shape[0]
+    lam_cut = (2 * math.pi * cutoff_hz) ** 2
+    op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
+    nev = min(start, n - 2)
+    while True:
+        if n <= 600:
+            import scipy.linalg as sla
+            lam, phi = sla.eigh(K_ii.toarray(), M_ii.toarray())
+            break
+        lam, phi = spla.eigsh(K_ii, k=nev, M=M_ii, sigma=0.0, which="LM", OPinv=op, tol=1e-10)
+        order = np.argsort(lam)
+        lam, phi = lam[order], phi[:, order]
+        if lam[-1] > lam_cut or nev >= n - 2:
+            break
+        nev = min(2 * nev, n - 2)
+    keep = lam < lam_cut
+    lam, phi = lam[keep], phi[:, keep]
+    # mass-normalise (eigsh returns M-orthonormal vectors already; make it exact)
+    mn = np.sqrt(np.einsum("ij,ij->j", phi, M_ii @ phi))
+    return lam, phi / mn
+
+
+def _cb_block(K, M, G, i, b, cutoff_hz):
+    """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ."""
+    from fem.harmonic import SparseFactor
+    K = sp.csr_matrix(K); M = sp.csr_matrix(M); G = sp.csr_matrix(G)
+    Kii, Kib, Kbb = K[i][:, i].tocsr(), K[i][:, b].toarray(), K[b][:, b].toarray()
+    Mii, Mib, Mbb = M[i][:, i].tocsr(), M[i][:, b].toarray(), M[b][:, b].toarray()
+    Gii, Gib, Gbb = G[i][:, i].tocsr(), G[i][:, b].toarray(), G[b][:, b].toarray()
+    Gbi = G[b][:, i].toarray().T                         # (n_i, n_b) = G_biᵀ
+    factor = SparseFactor(Kii)
+    Psi = -factor.solve(Kib)                             # (n_i, n_b)
+    lam, Phi = _fixed_interface_modes(Kii, Mii, factor, cutoff_hz)
+    S = Kbb + Kib.T @ Psi
+    MiiPsi = Mii @ Psi
+    Mhat_bb = Mbb + Psi.T @ Mib + Mib.T @ Psi + Psi.T @ MiiPsi
+    Mhat_qb = Phi.T @ (Mib + MiiPsi)                      # (n_q, n_b)
+    GiiPsi = Gii @ Psi
+    Ghat_bb = Gbb + Psi.T @ Gib + Gbi.T @ Psi + Psi.T @ GiiPsi
+    Ghat_qb = Phi.T @ (Gib + GiiPsi)                      # rows η, cols b
+    Ghat_bq = (Gbi.T + Psi.T @ Gii) @ Phi                 # rows b, cols η
+    Ghat_qq = Phi.T @ (Gii @ Phi)
+    nb, nq = len(b), lam.size
+    Kh = np.zeros((nb + nq, nb + nq)); Mh = np.zeros_like(Kh); Gh = np.zeros_like(Kh)
+    Kh[:nb, :nb] = 0.5 * (S + S.T)
+    Kh[nb:, nb:] = np.diag(lam)
+    Mh[:nb, :nb] = 0.5 * (Mhat_bb + Mhat_bb.T)
+    Mh[nb:, :nb] = Mhat_qb; Mh[:nb, nb:] = Mhat_qb.T
+    Mh[nb:, nb:] = np.eye(nq)
+    Gh[:nb, :nb] = Ghat_bb; Gh[nb:, :nb] = Ghat_qb; Gh[:nb, nb:] = Ghat_bq; Gh[nb:, nb:] = Ghat_qq
+    Gh = 0.5 * (Gh - Gh.T)
+    return Kh, Mh, Gh, lam
+
+
+def craig_bampton_dense(K, M, G, interface_dofs, fixed_dofs, cutoff_hz: float):
+    """Textbook Craig–Bampton on the whole part (no symmetry): (K̂, M̂, Ĝ, λ) on [interface, η]."""
+    n = K.shape[0]
+    b = np.asarray(interface_dofs, np.int64)
+    drop = np.zeros(n, bool); drop[b] = True; drop[np.asarray(fixed_dofs, np.int64)] = True
+    i = np.flatnonzero(~drop)
+    return _cb_block(K, M, G, i, b, cutoff_hz)
+
+
+def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz: float,
+             *, mats=None, symmetry: bool = True, log=None) -> Superelement:
+    """Generation pass: the :class:`Superelement` of an elastic solid part (module docstring).
+
+    ``interface_nodes``: node indices shared with the rest of the model (all 3 DOFs);
+    ``fixed_nodes``: clamped nodes; ``mats``: the part's assembled :class:`fem.solid.SolidMatrices`
+    (assembled here if None); ``symmetry=False`` forces the direct reduction."""
+    from fem.solid import assemble_solid
+    t0 = time.perf_counter()
+    points = np.asarray(points, float)
+    elements = np.asarray(elements, np.int64)
+    iface = np.asarray(interface_nodes, np.int64)
+    fixed = np.unique(np.asarray(fixed_nodes, np.int64))
+    if np.intersect1d(iface, fixed).size:
+        raise GyrofemInputError("superelement: a node is both on the interface and clamped")
+    if mats is None:
+        mats = assemble_solid(points, elements, material, None)
+    K, M, G = mats.K.tocsr(), mats.M.tocsr(), mats.G.tocsr()
+    n_nodes = len(points)
+    dof = lambda nodes: (3 * nodes[:, None] + np.arange(3)).ravel()  # noqa: E731
+    b_phys = dof(iface)
+    N, P = symmetry_order(points, elements) if symmetry else (1, None)
+    if N > 1:
+        err = max(commutes(K, P, N), commutes(M, P, N), commutes(G, P, N))
+        if err > 1e-9:
+            N, P = 1, None
+    if N > 1:
+        on_iface = np.zeros(n_nodes, bool); on_iface[iface] = True
+        on_fixed = np.zeros(n_nodes, bool); on_fixed[fixed] = True
+        if not (np.array_equal(on_iface[P], on_iface) and np.array_equal(on_fixed[P], on_fixed)):
+            N, P = 1, None
+    if N == 1:
+        Kh, Mh, Gh, lam = craig_bampton_dense(K, M, G, b_phys, dof(fixed), cutoff_hz)
+        harm = np.zeros(lam.size, np.int64)
+        se = Superelement(iface, Kh, Mh, Gh, np.sqrt(np.maximum(lam, 0)) / (2 * math.pi), harm,
+                          float(cutoff_hz), 1, {"generation_s": time.perf_counter() - t0, "blocks": 1})
+        return se
+    tol = 1e-9 * max(1.0, float(np.ptp(points, axis=0).max())) + 1e-12
+    on_axis = np.hypot(points[:, 0], points[:, 1]) <= tol
+    basis = cyclic_basis(n_nodes, P, N, on_axis)
+    V = basis.V
+    col_iface = np.isin(basis.node, iface)
+    col_fixed = np.isin(basis.node, fixed)
+    nb = b_phys.size
+    # physical interface rows of V, in the order of b_phys
+    Vb = V[b_phys].tocsc()
+    Ks, Ms, Gs = [], [], []
+    Wcols, lams, harms = [], [], []
+    blocks = np.unique(basis.block)
+    for k in blocks:
+        cols = np.flatnonzero((basis.block == k) & ~col_fixed)
+        Vk = V[:, cols]
+        Kk = (Vk.T @ K @ Vk).tocsr(); Mk = (Vk.T @ M @ Vk).tocsr(); Gk = (Vk.T @ G @ Vk).tocsr()
+        is_b = col_iface[cols]
+        b_loc, i_loc = np.flatnonzero(is_b), np.flatnonzero(~is_b)
+        Kh, Mh, Gh, lam = _cb_block(Kk, Mk, Gk, i_loc, b_loc, cutoff_hz)
+        Ks.append(Kh); Ms.append(Mh); Gs.append(Gh)
+        Wcols.append(Vb[:, cols[b_loc]].toarray())          # (nb, nb_k): u_B = W u_k,b
+        lams.append(lam); harms.append(np.full(lam.size, int(k)))
+        if log is not None:
+            log(f"harmonic block k = {int(k)}: {i_loc.size} interior + {b_loc.size} interface DOFs, "
+                f"{lam.size} fixed-interface mode(s) below {cutoff_hz:g} Hz")
+    nq = sum(l.size for l in lams)
+    Kt = np.zeros((nb + nq, nb + nq)); Mt = np.zeros_like(Kt); Gt = np.zeros_like(Kt)
+    q0 = nb
+    for Kh, Mh, Gh, W, lam in zip(Ks, Ms, Gs, Wcols, lams):
+        m = W.shape[1]
+        nq_k = lam.size
+        # T_k maps [u_B, η_k] to the block's [u_k,b, η_k]: u_k,b = Wᵀ u_B
+        for A, At in ((Kh, Kt), (Mh, Mt), (Gh, Gt)):
+            At[:nb, :nb] += W @ A[:m, :m] @ W.T
+            At[:nb, q0:q0 + nq_k] += W @ A[:m, m:]
+            At[q0:q0 + nq_k, :nb] += A[m:, :m] @ W.T
+            At[q0:q0 + nq_k, q0:q0 + nq_k] += A[m:, m:]
+        q0 += nq_k
+    lam = np.concatenate(lams)
+    return Superelement(iface, 0.5 * (Kt + Kt.T), 0.5 * (Mt + Mt.T), 0.5 * (Gt - Gt.T),
+                        np.sqrt(np.maximum(lam, 0)) / (2 * math.pi), np.concatenate(harms), float(cutoff_hz), N,
+                        {"generation_s": time.perf_counter() - t0, "blocks": int(blocks.size)})
+
+
+# --------------------------------------------------------------------------- cache
+def cache_dir() -> Path | None:
+    """Folder of cached generation passes: $GYROFEM_CACHE_DIR, else $XDG_CACHE_HOME/gyrofem,
+    else ~/.cache/gyrofem; ``GYROFEM_CACHE_DIR=off`` disables the cache."""
+    env = os.environ.get("GYROFEM_CACHE_DIR")
+    if env is not None:
+        return None if env.strip().lower() in ("", "off", "0", "none", "false") else Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "gyrofem"
+
+
+def cache_key(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz) -> str:
+    """SHA-256 of everything the generation pass depends on (geometry, mesh, material, sets)."""
+    h = hashlib.sha256()
+    h.update(f"gyrofem-superelement-v{CACHE_VERSION}".encode())
+    for a in (np.asarray(points, np.float64), np.asarray(elements, np.int64),
+              np.asarray(interface_nodes, np.int64), np.asarray(fixed_nodes, np.int64)):
+        h.update(str(a.shape).encode()); h.update(np.ascontiguousarray(a).tobytes())
+    h.update(repr((material.youngs_modulus, material.poisson_ratio, material.density)).encode())
+    h.update(repr(float(cutoff_hz)).encode())
+    return h.hexdigest()
+
+
+def load_cached(key: str) -> Superelement | None:
+    folder = cache_dir()
+    if folder is None:
+        return None
+    path = folder / f"superelement-{key[:32]}.npz"
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if str(z["key"]) != key or int(z["version"]) != CACHE_VERSION:
+                return None
+            return Superelement(z["interface_nodes"], z["K"], z["M"], z["G"], z["mode_frequencies_hz"],
+                                z["mode_harmonics"], float(z["cutoff_hz"]), int(z["symmetry_order"]),
+                                {"generation_s": float(z["generation_s"]), "cache": str(path), "cache_hit": True})
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def store_cached(key: str, se: Superelement) -> Path | None:
+    """Write ``se`` atomically to the cache (silently skipped if the folder is not writable)."""
+    folder = cache_dir()
+    if folder is None:
+        return None
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"superelement-{key[:32]}.npz"
+        tmp = folder / f".{path.name}.{os.getpid()}.tmp.npz"
+        np.savez(tmp, key=key, version=CACHE_VERSION, interface_nodes=se.interface_nodes, K=se.K, M=se.M, G=se.G,
+                 mode_frequencies_hz=se.mode_frequencies_hz, mode_harmonics=se.mode_harmonics,
+                 cutoff_hz=se.cutoff_hz, symmetry_order=se.symmetry_order,
+                 generation_s=float(se.meta.get("generation_s", 0.0)))
+        os.replace(tmp, path)
+        return path
+    except OSError:
+        return None
+
+
+def part_superelement(part, material, interface_nodes, fixed_nodes, cutoff_hz: float, *, use_cache: bool = True,
+                      log=None) -> Superelement:
+    """The superelement of a mesh :class:`meshes.types.SolidPart` (from the cache if generated before)."""
+    key = cache_key(part.points, part.elements, material, interface_nodes, fixed_nodes, cutoff_hz)
+    if use_cache:
+        se = load_cached(key)
+        if se is not None:
+            return se
+    se = generate(part.points, part.elements, material, interface_nodes, fixed_nodes, cutoff_hz, log=log)
+    if use_cache:
+        path = store_cached(key, se)
+        se = Superelement(se.interface_nodes, se.K, se.M, se.G, se.mode_frequencies_hz, se.mode_harmonics,
+                          se.cutoff_hz, se.symmetry_order, dict(se.meta, cache=str(path) if path else None,
+                                                                 cache_hit=False))
+    return se

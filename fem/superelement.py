@@ -159,6 +159,8 @@ class CyclicBasis:
     block: np.ndarray
     node: np.ndarray
     order: int
+    orbits: np.ndarray              # (n_orbits, N) node orbits (a_{p,j} = orbits[p, j])
+    axis: np.ndarray                # nodes on the axis
 
 
 def cyclic_basis(n_nodes: int, P: np.ndarray, N: int, on_axis: np.ndarray) -> CyclicBasis:
@@ -200,7 +202,90 @@ def cyclic_basis(n_nodes: int, P: np.ndarray, N: int, on_axis: np.ndarray) -> Cy
     V = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
     block = np.concatenate(blocks)
     order = np.argsort(block, kind="stable")
-    return CyclicBasis(V=V[:, order].tocsc(), block=block[order], node=np.concatenate(nodes)[order], order=N)
+    return CyclicBasis(V=V[:, order].tocsc(), block=block[order], node=np.concatenate(nodes)[order], order=N,
+                       orbits=orbits, axis=axis)
+
+
+def _sector_coupling(p, d, e, a, q, m, n_orb, N) -> sp.csr_matrix:
+    """X[(d,p), (c,q)·N + m] = Σ_e a (R^m)_{ec}: the rows of one node per orbit, columns rotated
+    into their orbit's frame and split by orbit position m (so that H_k = X P_k, P_k the phases)."""
+    alpha = 2 * math.pi / N
+    Rm = np.stack([_rotation(j * alpha) for j in range(N)])
+    r_i = d * n_orb + p
+    rows = np.tile(r_i, 3)
+    cols = np.concatenate([(c * n_orb + q) * N + m for c in range(3)])
+    vals = np.concatenate([a * Rm[m, e, c] for c in range(3)])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(3 * n_orb, 3 * n_orb * N))
+
+
+def harmonic_block(A: sp.spmatrix, basis: CyclicBasis, k: int) -> sp.csr_matrix:
+    """V_kᵀ A V_k (:func:`harmonic_blocks` for one k)."""
+    return harmonic_blocks(A, basis, (k,))[k]
+
+
+def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None) -> dict:
+    """{k: V_kᵀ A V_k} for a matrix A commuting with the symmetry (K, M or the skew G), without the
+    n × n products: with w_q = N^-½ Σ_l e^{iklα} b_{q,l} and the invariance b_{p,j}ᵀ A b_{q,l} =
+    b_{p,0}ᵀ A b_{q,l−j},
+
+        H_k[(d,p),(c,q)] = w_pᴴ A w_q = Σ_m e^{ikmα} (A_{a_p0, a_qm} R^m)_{dc}
+
+    needs only the rows of one node per orbit (1/N of A). In the real cos/sin basis of
+    :func:`cyclic_basis` the block is Re H (k = 0, N/2) or [[Re H, Im H], [−Im H, Re H]] (cos and
+    sin parts: from w_{−k}ᵀ A w_k = 0, c_pᵀAc_q = s_pᵀAs_q and c_pᵀAs_q = −s_pᵀAc_q); rows and columns
+    of nodes on the axis are added by direct products with their few basis columns."""
+    N = basis.order
+    orbits, axis = basis.orbits, basis.axis
+    n_orb = len(orbits)
+    n_nodes = A.shape[0] // 3
+    orbit_of = -np.ones(n_nodes, np.int64); pos_of = -np.ones(n_nodes, np.int64)
+    orbit_of[orbits] = np.arange(n_orb)[:, None]
+    pos_of[orbits] = np.arange(N)[None, :]
+    reps = orbits[:, 0]
+    rows = (3 * reps[:, None] + np.arange(3)).ravel()            # row i = 3 p + d
+    Ar = sp.csr_matrix(A)[rows].tocoo()
+    p, d = np.divmod(Ar.row, 3)
+    v, e = np.divmod(Ar.col, 3)
+    gen = orbit_of[v] >= 0
+    p, d, e, a = p[gen], d[gen], e[gen], Ar.data[gen]
+    q, m = orbit_of[v[gen]], pos_of[v[gen]]
+    alpha = 2 * math.pi / N
+    ng = 3 * n_orb
+    X = _sector_coupling(p, d, e, a, q, m, n_orb, N)
+    j = np.arange(ng * N)
+    cj, mj = np.divmod(j, N)
+    AT = A.T.tocsr()
+    out = {}
+    for k in (range(N // 2 + 1) if ks is None else ks):
+        out[k] = _one_block(A, AT, basis, int(k), X, j, cj, mj, alpha, ng)
+    return out
+
+
+def _one_block(A, AT, basis, k, X, j, cj, mj, alpha, ng):
+    N = basis.order
+    paired = 0 < k and 2 * k != N
+    P_re = sp.csr_matrix((np.cos(k * mj * alpha), (j, cj)), shape=(ng * N, ng))
+    Z_re = X @ P_re
+    if paired:
+        P_im = sp.csr_matrix((np.sin(k * mj * alpha), (j, cj)), shape=(ng * N, ng))
+        Z_im = X @ P_im
+        H_gen = sp.bmat([[Z_re, Z_im], [-Z_im, Z_re]], format="csr")
+    else:
+        H_gen = Z_re.tocsr()
+    n_gen = H_gen.shape[0]
+    cols_k = np.flatnonzero(basis.block == k)
+    m_k = cols_k.size
+    n_ax = m_k - n_gen
+    H = sp.block_diag([H_gen, sp.csr_matrix((n_ax, n_ax))], format="csr") if n_ax else H_gen
+    if n_ax:
+        Vk = basis.V[:, cols_k]
+        Vax = basis.V[:, cols_k[n_gen:]]
+        col_part = (Vk.T @ (A @ Vax)).tocoo()                        # (m_k, n_ax)
+        row_part = ((AT @ Vax).T @ Vk).tocoo()                       # (n_ax, m_k)
+        keep = col_part.row < n_gen                                  # axis-axis from row_part only
+        H = H + sp.csr_matrix((col_part.data[keep], (col_part.row[keep], col_part.col[keep] + n_gen)), shape=(m_k, m_k)) \
+              + sp.csr_matrix((row_part.data, (row_part.row + n_gen, row_part.col)), shape=(m_k, m_k))
+    return H.tocsr()
 
 
 def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
@@ -223,7 +308,7 @@ def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
 
 
 # --------------------------------------------------------------------------- Craig–Bampton
-def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float, start: int = 12):
+def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float, start: int = 8):
     """All eigenpairs of K_ii φ = λ M_ii φ with f < cutoff (mass-normalised), by shift-invert
     Lanczos at σ = 0 reusing ``factor`` (nev doubled until the largest found exceeds the cutoff)."""
     import scipy.sparse.linalg as spla
@@ -231,12 +316,14 @@ def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float, start: int = 12
     lam_cut = (2 * math.pi * cutoff_hz) ** 2
     op = spla.LinearOperator((n, n), matvec=factor.solve, dtype=float)
     nev = min(start, n - 2)
+    v0 = np.ones(n)                                      # deterministic start vector
     while True:
         if n <= 600:
             import scipy.linalg as sla
             lam, phi = sla.eigh(K_ii.toarray(), M_ii.toarray())
             break
-        lam, phi = spla.eigsh(K_ii, k=nev, M=M_ii, sigma=0.0, which="LM", OPinv=op, tol=1e-10)
+        lam, phi = spla.eigsh(K_ii, k=nev, M=M_ii, sigma=0.0, which="LM", OPinv=op, tol=1e-9, v0=v0,
+                              ncv=min(n - 1, max(2 * nev + 1, nev + 16)))
         order = np.argsort(lam)
         lam, phi = lam[order], phi[:, order]
         if lam[-1] > lam_cut or nev >= n - 2:
@@ -249,7 +336,7 @@ def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float, start: int = 12
     return lam, phi / mn
 
 
-def _cb_block(K, M, G, i, b, cutoff_hz):
+def _cb_block(K, M, G, i, b, cutoff_hz, timings=None):
     """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ."""
     from fem.harmonic import SparseFactor
     K = sp.csr_matrix(K); M = sp.csr_matrix(M); G = sp.csr_matrix(G)
@@ -257,9 +344,16 @@ def _cb_block(K, M, G, i, b, cutoff_hz):
     Mii, Mib, Mbb = M[i][:, i].tocsr(), M[i][:, b].toarray(), M[b][:, b].toarray()
     Gii, Gib, Gbb = G[i][:, i].tocsr(), G[i][:, b].toarray(), G[b][:, b].toarray()
     Gbi = G[b][:, i].toarray().T                         # (n_i, n_b) = G_biᵀ
+    t0 = time.perf_counter()
     factor = SparseFactor(Kii)
+    t1 = time.perf_counter()
     Psi = -factor.solve(Kib)                             # (n_i, n_b)
+    t2 = time.perf_counter()
     lam, Phi = _fixed_interface_modes(Kii, Mii, factor, cutoff_hz)
+    t3 = time.perf_counter()
+    if timings is not None:
+        for key, dt in (("factor", t1 - t0), ("constraint_modes", t2 - t1), ("fixed_interface_modes", t3 - t2)):
+            timings[key] = timings.get(key, 0.0) + dt
     S = Kbb + Kib.T @ Psi
     MiiPsi = Mii @ Psi
     Mhat_bb = Mbb + Psi.T @ Mib + Mib.T @ Psi + Psi.T @ MiiPsi
@@ -329,6 +423,7 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
         return se
     tol = 1e-9 * max(1.0, float(np.ptp(points, axis=0).max())) + 1e-12
     on_axis = np.hypot(points[:, 0], points[:, 1]) <= tol
+    timings = {"assembly_and_symmetry": time.perf_counter() - t0}
     basis = cyclic_basis(n_nodes, P, N, on_axis)
     V = basis.V
     col_iface = np.isin(basis.node, iface)
@@ -339,13 +434,17 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
     Ks, Ms, Gs = [], [], []
     Wcols, lams, harms = [], [], []
     blocks = np.unique(basis.block)
+    tp = time.perf_counter()
+    projected = [harmonic_blocks(A, basis, [int(k) for k in blocks]) for A in (K, M, G)]
+    timings["projection"] = time.perf_counter() - tp
     for k in blocks:
-        cols = np.flatnonzero((basis.block == k) & ~col_fixed)
-        Vk = V[:, cols]
-        Kk = (Vk.T @ K @ Vk).tocsr(); Mk = (Vk.T @ M @ Vk).tocsr(); Gk = (Vk.T @ G @ Vk).tocsr()
+        in_k = np.flatnonzero(basis.block == k)
+        loc = np.flatnonzero(~col_fixed[in_k])
+        cols = in_k[loc]
+        Kk, Mk, Gk = (pr[int(k)][loc][:, loc].tocsr() for pr in projected)
         is_b = col_iface[cols]
         b_loc, i_loc = np.flatnonzero(is_b), np.flatnonzero(~is_b)
-        Kh, Mh, Gh, lam = _cb_block(Kk, Mk, Gk, i_loc, b_loc, cutoff_hz)
+        Kh, Mh, Gh, lam = _cb_block(Kk, Mk, Gk, i_loc, b_loc, cutoff_hz, timings)
         Ks.append(Kh); Ms.append(Mh); Gs.append(Gh)
         Wcols.append(Vb[:, cols[b_loc]].toarray())          # (nb, nb_k): u_B = W u_k,b
         lams.append(lam); harms.append(np.full(lam.size, int(k)))
@@ -368,7 +467,7 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
     lam = np.concatenate(lams)
     return Superelement(iface, 0.5 * (Kt + Kt.T), 0.5 * (Mt + Mt.T), 0.5 * (Gt - Gt.T),
                         np.sqrt(np.maximum(lam, 0)) / (2 * math.pi), np.concatenate(harms), float(cutoff_hz), N,
-                        {"generation_s": time.perf_counter() - t0, "blocks": int(blocks.size)})
+                        {"generation_s": time.perf_counter() - t0, "blocks": int(blocks.size), "timings_s": timings})
 
 
 # --------------------------------------------------------------------------- cache

@@ -41,6 +41,7 @@ def device():
     assert case.base is not None
     case = dataclasses.replace(
         case, mesh=dataclasses.replace(case.mesh, **MESH),
+        base=dataclasses.replace(case.base, model="solid"),      # the full hexahedral base
         imperfections=Imperfections(point_masses=(PointMassSpec(1e-6, math.radians(15.0), case.cylinder.length,
                                                                 "lip", "mid"),)))
     model = assemble(meshes.build(case), case)

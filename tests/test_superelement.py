@@ -1,0 +1,137 @@
+"""Craig–Bampton superelement of the solid base (fem/superelement.py).
+
+References (all independent of the code under test):
+* the orthogonal cyclic basis block-diagonalises K, M, G exactly (group theory: the matrices
+  commute with the 8-fold rotation) — checked against explicit products Vᵀ A V;
+* the cyclic generation pass equals the textbook Craig–Bampton reduction of the whole part
+  (no symmetry used) to round-off;
+* the reduced device equals the full device with its hexahedral base (the solid model of
+  ``[base] model = "solid"``): statics exactly (Craig–Bampton keeps the static condensation),
+  the n = 2 pair and its Bryan factor within 1e-5 with the default cutoff (2e5 Hz ≈ 15 × f_pair).
+Coarse device (wall 24 × 6, base 2 × 2) for CI time; the default mesh: bench/coupled.py.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+os.environ.setdefault("GYROFEM_QUIET", "1")
+MESH = dict(n_circumferential=24, n_axial=6, base_radial_elements=2, disk_axial_elements=2)
+
+
+@pytest.fixture(scope="module")
+def coarse(tmp_path_factory):
+    import meshes
+    from fem.case import default_case
+    from fem.solid import assemble_solid
+    old = os.environ.get("GYROFEM_CACHE_DIR")
+    os.environ["GYROFEM_CACHE_DIR"] = str(tmp_path_factory.mktemp("se_cache"))
+    case = default_case()
+    case = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, **MESH))
+    mesh = meshes.build(case)
+    base = next(p for p in mesh.solids if p.name == "base")
+    mat = case.material(base.material)
+    iface = np.unique(np.concatenate([np.asarray(t.solid_nodes) for t in mesh.ties if t.solid_part == "base"]))
+    clamp = np.unique(np.asarray(base.face_sets["clamp"]).ravel())
+    mats = assemble_solid(base.points, base.elements, mat, None)
+    yield dict(case=case, mesh=mesh, base=base, mat=mat, iface=iface, clamp=clamp, mats=mats)
+    if old is None:
+        os.environ.pop("GYROFEM_CACHE_DIR", None)
+    else:
+        os.environ["GYROFEM_CACHE_DIR"] = old
+
+
+def test_cyclic_basis_block_diagonalises_the_base(coarse):
+    from fem import superelement as S
+    base, mats = coarse["base"], coarse["mats"]
+    N, P = S.symmetry_order(base.points, base.elements)
+    assert N == 8                                     # V = elements around / 6 (meshes/base.py)
+    assert max(S.commutes(A, P, N) for A in (mats.K, mats.M, mats.G)) < 1e-12
+    on_axis = np.hypot(base.points[:, 0], base.points[:, 1]) < 1e-12
+    b = S.cyclic_basis(len(base.points), P, N, on_axis)
+    V = b.V
+    assert abs(V.T @ V - sp.identity(V.shape[0])).max() < 1e-13
+    for A in (mats.K, mats.M, mats.G):
+        full = (V.T @ A @ V).tocoo()
+        off = b.block[full.row] != b.block[full.col]
+        assert np.abs(full.data[off]).max(initial=0.0) <= 1e-13 * np.abs(full.data).max()
+        blocks = S.harmonic_blocks(A, b)
+        for k, H in blocks.items():
+            cols = np.flatnonzero(b.block == k)
+            ref = (V[:, cols].T @ A @ V[:, cols]).toarray()
+            assert np.abs(H.toarray() - ref).max() <= 1e-13 * np.abs(ref).max()
+
+
+def test_cyclic_generation_equals_direct_craig_bampton(coarse):
+    from fem import superelement as S
+    c = coarse
+    cyc = S.generate(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 2e5, mats=c["mats"])
+    assert cyc.symmetry_order == 8
+    dofs = lambda n: (3 * n[:, None] + np.arange(3)).ravel()  # noqa: E731
+    K, M, G, lam = S.craig_bampton_dense(c["mats"].K, c["mats"].M, c["mats"].G, dofs(c["iface"]), dofs(c["clamp"]), 2e5)
+    nb = cyc.n_interface_dofs
+    for A, B in ((cyc.K, K), (cyc.M, M), (cyc.G, G)):
+        assert np.abs(A[:nb, :nb] - B[:nb, :nb]).max() <= 1e-12 * np.abs(B[:nb, :nb]).max()
+    np.testing.assert_allclose(np.sort(cyc.mode_frequencies_hz), np.sort(np.sqrt(lam)) / (2 * np.pi), rtol=1e-9)
+    # the whole reduced pencil (interface + modal coordinates, any basis of degenerate modes)
+    import scipy.linalg as sla
+    w_cyc = sla.eigh(cyc.K, cyc.M, eigvals_only=True)
+    w_dir = sla.eigh(K, M, eigvals_only=True)
+    np.testing.assert_allclose(w_cyc, w_dir, rtol=1e-9, atol=1e-9 * w_dir.max())
+
+
+def test_superelement_device_equals_the_solid_base_device(coarse):
+    """Statics exactly, the n = 2 pair and Bryan factor within 1e-5 of the full hexahedral base."""
+    import scipy.sparse.linalg as spla
+
+    from fem.assemble import assemble
+    from fem.modes_cli import compute
+    case, mesh = coarse["case"], coarse["mesh"]
+    out = {}
+    for model in ("solid", "superelement"):
+        c = dataclasses.replace(case, base=dataclasses.replace(case.base, model=model))
+        m = assemble(mesh, c)
+        _, pair, pj, _ = compute(c, mesh, m, n_modes=16)
+        j = list(m.net_names).index("primary_drive")
+        r = spla.spsolve(m.K.tocsc(), m.theta[:, j])            # static response to 1 V on the drive net
+        out[model] = (m, np.array(pj["frequencies_hz"]), pj["bryan_factor"], m.dof_info["shell_translation"] @ r,
+                      m.theta[:, j] @ r)
+    solid, se = out["solid"], out["superelement"]
+    assert se[0].ndof < 0.5 * solid[0].ndof
+    info = se[0].dof_info["superelements"]["base"]
+    assert info["symmetry_order"] == 8 and info["modes"] > 0 and max(info["mode_frequencies_hz"]) < 2e5
+    # statics: the Craig–Bampton basis contains the exact static condensation
+    np.testing.assert_allclose(se[3], solid[3], rtol=0, atol=1e-9 * np.abs(solid[3]).max())
+    assert se[4] == pytest.approx(solid[4], rel=1e-9)             # static charge (free − blocked)
+    np.testing.assert_allclose(se[1], solid[1], rtol=1e-5)
+    assert se[2] == pytest.approx(solid[2], rel=1e-5)
+    assert abs(se[1][1] - se[1][0]) / se[1][0] < 1e-6             # the ideal pair stays degenerate
+
+
+def test_cache_roundtrip_and_key(coarse, tmp_path, monkeypatch):
+    from fem import superelement as S
+    monkeypatch.setenv("GYROFEM_CACHE_DIR", str(tmp_path))
+    c = coarse
+    first = S.part_superelement(c["base"], c["mat"], c["iface"], c["clamp"], 1e5)
+    assert first.meta["cache_hit"] is False and list(tmp_path.glob("superelement-*.npz"))
+    again = S.part_superelement(c["base"], c["mat"], c["iface"], c["clamp"], 1e5)
+    assert again.meta["cache_hit"] is True
+    for a, b in ((first.K, again.K), (first.M, again.M), (first.G, again.G)):
+        assert np.array_equal(a, b)
+    k1 = S.cache_key(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 1e5)
+    assert k1 != S.cache_key(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 2e5)
+    moved = c["base"].points.copy(); moved[0, 2] += 1e-7
+    assert k1 != S.cache_key(moved, c["base"].elements, c["mat"], c["iface"], c["clamp"], 1e5)
+    monkeypatch.setenv("GYROFEM_CACHE_DIR", "off")
+    assert S.cache_dir() is None and S.load_cached(k1) is None
+
+
+def test_symmetry_detection_rejects_a_perturbed_mesh(coarse):
+    from fem import superelement as S
+    pts = coarse["base"].points.copy()
+    pts[np.argmax(np.hypot(pts[:, 0], pts[:, 1])), 0] += 1e-6
+    assert S.symmetry_order(pts, coarse["base"].elements)[0] < 8

@@ -201,6 +201,25 @@ def run_case(path, out: Path, points: int, check: int = 3, repeat: int = 1, n_mo
 
     case = load_case(path)
     rec = {"case": case.name}
+    if case.base is not None and case.base.model == "superelement":
+        # generation pass (cold: empty cache) once; the timed runs below are use passes (warm)
+        import tempfile
+        os.environ["GYROFEM_CACHE_DIR"] = tempfile.mkdtemp(prefix="gyrofem-bench-cache-")
+        _, cmodel, cpair, _, _, cinfo = coupled_solve(case, n_modes)
+        se = cmodel.dof_info["superelements"]["base"]
+        rec["superelement"] = {"cold_total_wall_s": cinfo["total_wall_s"], "cold_total_cpu_s": cinfo["total_cpu_s"],
+                               "generation_s": se["generation_s"], "modes": se["modes"], "cutoff_hz": se["cutoff_hz"],
+                               "symmetry_order": se["symmetry_order"], "interface_nodes": se["interface_nodes"],
+                               "solid_dofs_replaced": se["solid_dofs_replaced"]}
+        solid_case = dataclasses.replace(case, base=dataclasses.replace(case.base, model="solid"))
+        _, smodel0, spair0, _, _, sinfo0 = coupled_solve(solid_case, n_modes)
+        rec["solid_base"] = {"definition": "the same device with the full hexahedral base in the solve",
+                             "dofs": int(smodel0.ndof), "total_wall_s": sinfo0["total_wall_s"],
+                             "total_cpu_s": sinfo0["total_cpu_s"], "factor_fill": sinfo0["factor_fill"],
+                             "n2_hz": list(spair0.frequencies_hz), "bryan_factor": spair0.bryan_factor}
+        rec["superelement"]["n2_relative_error"] = float(np.max(np.abs(np.array(cpair.frequencies_hz)
+                                                                        / np.array(spair0.frequencies_hz) - 1)))
+        rec["superelement"]["bryan_relative_error"] = float(cpair.bryan_factor / spair0.bryan_factor - 1)
     coupled_runs, shell_runs = [], []
     for _ in range(max(1, repeat)):            # alternately, in the same process
         coupled_runs.append(coupled_solve(case, n_modes))
@@ -320,6 +339,16 @@ def summary_lines(rec: dict) -> list[str]:
              f"   same structure without ceramics and nets ({rec['structure_only']['dofs']} DOFs): "
              f"{rec['structure_only']['total_wall_s']:.2f} s wall; coupled / structure-only "
              f"{rec['coupled_over_structure']['wall']:.2f}x wall, {rec['coupled_over_structure']['cpu']:.2f}x CPU",
+             *([f"   base superelement ({rec['superelement']['solid_dofs_replaced']} solid DOFs -> "
+                f"{3 * rec['superelement']['interface_nodes']} interface + {rec['superelement']['modes']} modes below "
+                f"{rec['superelement']['cutoff_hz']:g} Hz, {rec['superelement']['symmetry_order']}-fold cyclic): "
+                f"generation pass {rec['superelement']['generation_s']:.2f} s, cold coupled solve "
+                f"{rec['superelement']['cold_total_wall_s']:.2f} s wall (= {rec['superelement']['cold_total_wall_s'] / s['total_wall_s']:.1f}x "
+                f"shell-only); the timed runs above are use passes (cached)",
+                f"   full solid base instead: {rec['solid_base']['dofs']} DOFs, {rec['solid_base']['total_wall_s']:.2f} s wall, "
+                f"fill {rec['solid_base']['factor_fill'] / 1e6:.1f} M; superelement vs solid: n = 2 "
+                f"{rec['superelement']['n2_relative_error']:.1e}, Bryan {rec['superelement']['bryan_relative_error']:+.1e}"]
+               if "superelement" in rec else []),
              f"   n = 2: {rec['n2_hz'][0]:.2f} / {rec['n2_hz'][1]:.2f} Hz, Bryan factor {rec['bryan_factor']:.5f}; "
              f"{rec['sweep_points']}-point sweep {rec['sweep_s']:.3f} s + Ritz basis {rec['ritz_s']:.3f} s (target 10 s)"]
     return lines

@@ -157,7 +157,10 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
     Shell (``fem.shell.assemble_shell``), solids (:mod:`fem.solid`), point masses, ties (exact,
     u = T r), supports (``case.supports``: clamped/simply-supported edges by the shell's
     constraint basis, springs by ``edge_springs``, ``base-disk``: the stem's ``clamp`` face fixed),
-    then the electrode condensation. Each ceramic's ``electrode_inner`` face is grounded, its
+    then the electrode condensation. With ``[base] model = "superelement"`` the part ``base`` is
+    replaced by its Craig–Bampton superelement (:mod:`fem.superelement`): its physical DOFs are
+    then [u of the tied interface nodes, fixed-interface modal coordinates η], the ties act on the
+    interface nodes as before, and the clamp is inside the superelement. Each ceramic's ``electrode_inner`` face is grounded, its
     ``electrode_outer`` face is its electrode; electrodes are wired into the case's nets
     (``electrode_level=True`` keeps one "net" per ceramic: ``ceramic_<k>``).
     """

@@ -184,10 +184,22 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
     ties = list(resonator_mesh.ties)
     superelements = {}
     base = getattr(case, "base", None)
+    base_model = None
     if base is not None and base.model == "superelement":
+        from fem.superelement import symmetry_order
         for p in parts:
             if p.name == "base" and p.poling is None:
+                if symmetry_order(p.points, p.elements)[0] < 2:
+                    # an imperfection's grid line through the wall foot breaks the base mesh's
+                    # symmetry: the direct Craig-Bampton generation (54k-DOF constraint modes, ~40 s)
+                    # would cost more than the solid base in one solve, so the base stays solid
+                    base_model = "solid (base mesh not cyclically symmetric: superelement skipped)"
+                    from fem.progress import log
+                    log("base mesh not cyclically symmetric (an imperfection's grid line runs through the wall "
+                        "foot): the full solid base is used")
+                    continue
                 superelements[p.name], ties = _base_superelement(p, case, ties, base.superelement_cutoff_hz)
+                base_model = "superelement"
     offsets, sizes = {}, {}
     off = n_shell
     for p in parts:
@@ -302,6 +314,8 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
         "shell_points": shell_mesh.mid, "wiring": W,
         "electrode_theta": theta_el_r, "electrode_capacitance": C_el,
     }
+    if base_model is not None:
+        dof_info["base_model"] = base_model
     if superelements:
         dof_info["superelements"] = {name: {
             "interface_nodes": int(len(se.interface_nodes)), "modes": int(se.n_modes),

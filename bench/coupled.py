@@ -177,7 +177,8 @@ def shell_only_solve(case, n_modes: int):
     t = _clock()
     with timer("mesh"):
         patches = build_patches(case)
-        grid = build_grid(case, patches, multiple_of=6 * _layout_symmetry(case) if case.base is not None else 1)
+        S = _layout_symmetry(case) if case.base is not None else 1
+        grid = build_grid(case, patches, multiple_of=6 * S if case.base is not None else 1, symmetry=S)
         shell, _, _ = build_wall(case, patches, grid)
     steel = case.material(case.cylinder.material)
     with timer("assemble"):

@@ -184,7 +184,7 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
     ties = list(resonator_mesh.ties)
     superelements = {}
     base = getattr(case, "base", None)
-    base_model = None
+    base_model = None if base is None else base.model
     if base is not None and base.model == "superelement":
         from fem.superelement import symmetry_order
         for p in parts:

@@ -352,8 +352,13 @@ def _make_multiple(counts, lengths, owner, multiple):
     return counts
 
 
-def build_grid(case: Case, patches: tuple, multiple_of: int = 1) -> Grid:
-    """Global (θ, z) lattice through all patch edges and point masses."""
+def build_grid(case: Case, patches: tuple, multiple_of: int = 1, symmetry: int = 1) -> Grid:
+    """Global (θ, z) lattice through all patch edges and point masses.
+
+    ``symmetry`` S > 1 (a device on a solid base): each point mass's θ line is repeated at
+    θ + 2πk/S, so a lattice that was S-fold symmetric stays so — the grid is only refined, the
+    mass still sits on one node — and the base meshed on the wall's foot lattice keeps the
+    symmetry its superelement needs (fem/superelement.py)."""
     cyl = case.cylinder
     spec = case.mesh
     pinch_theta, pinch_z = _pinch_breaks(case, patches)
@@ -384,7 +389,8 @@ def build_grid(case: Case, patches: tuple, multiple_of: int = 1) -> Grid:
     breaks = [] if (patches or case.imperfections.point_masses) else [0.0]
     for p in patches:
         breaks += list(p.theta_range)
-    breaks += [m.theta for m in case.imperfections.point_masses]
+    S = max(1, int(symmetry))
+    breaks += [m.theta + 2 * math.pi * k / S for m in case.imperfections.point_masses for k in range(S)]
     breaks += pinch_theta
     breaks = np.sort(np.mod(breaks, TWO_PI))
     keep = np.concatenate([[True], np.diff(breaks) > 1e-9])

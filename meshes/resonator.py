@@ -48,7 +48,8 @@ def build(case: Case) -> ResonatorMesh:
     """Mesh the resonator described by ``case``."""
     patches = build_patches(case)
     has_base = case.base is not None
-    grid = build_grid(case, patches, multiple_of=6 * _layout_symmetry(case) if has_base else 1)
+    S = _layout_symmetry(case) if has_base else 1
+    grid = build_grid(case, patches, multiple_of=6 * S if has_base else 1, symmetry=S)
     shell, patch_nodes, _ = build_wall(case, patches, grid)
     solids, ties = build_ceramics(case, patches, shell, patch_nodes)
     meta = {"case": case.name, "n_theta_elements": grid.n_theta, "n_z_elements": grid.n_z,

@@ -135,3 +135,33 @@ def test_symmetry_detection_rejects_a_perturbed_mesh(coarse):
     pts = coarse["base"].points.copy()
     pts[np.argmax(np.hypot(pts[:, 0], pts[:, 1])), 0] += 1e-6
     assert S.symmetry_order(pts, coarse["base"].elements)[0] < 8
+
+
+def test_point_mass_device_keeps_the_superelement(coarse):
+    """A lip point mass adds wall grid lines at θ_m + k·45° (meshes.layout.build_grid symmetry), so
+    the base mesh stays 8-fold symmetric and is reduced; split, mode angle and Bryan factor equal
+    the solid-base model's (1e-5 in frequency, 1e-3 of the split, 0.01°)."""
+    import math
+
+    import meshes
+    from fem import superelement as S
+    from fem.assemble import assemble
+    from fem.case import Imperfections, PointMassSpec
+    from fem.modes_cli import compute
+    case = dataclasses.replace(coarse["case"], imperfections=Imperfections(point_masses=(
+        PointMassSpec(1e-6, math.radians(15.0), coarse["case"].cylinder.length, "lip", "mid"),)))
+    mesh = meshes.build(case)
+    base = next(p for p in mesh.solids if p.name == "base")
+    assert S.symmetry_order(base.points, base.elements)[0] == 8
+    res = {}
+    for model in ("solid", "superelement"):
+        c = dataclasses.replace(case, base=dataclasses.replace(case.base, model=model))
+        m = assemble(mesh, c)
+        assert m.dof_info["base_model"].startswith(model)
+        res[model] = compute(c, mesh, m, n_modes=16)[2]
+    a, b = res["superelement"], res["solid"]
+    assert b["frequency_split_hz"] > 1.0                          # 1 mg splits the pair by several Hz
+    np.testing.assert_allclose(a["frequencies_hz"], b["frequencies_hz"], rtol=1e-5)
+    assert a["frequency_split_hz"] == pytest.approx(b["frequency_split_hz"], rel=1e-3)
+    assert a["mode_angle_deg"] == pytest.approx(b["mode_angle_deg"], abs=0.01)
+    assert a["bryan_factor"] == pytest.approx(b["bryan_factor"], rel=1e-5)

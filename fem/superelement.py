@@ -481,10 +481,25 @@ def cache_dir() -> Path | None:
     return Path(base) / "gyrofem"
 
 
+def _code_digest() -> str:
+    """Hash of the source of the modules that make the superelement (element matrices, material
+    law, this reduction, the sparse factorization): a code change invalidates the cache."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in ("solid.py", "materials.py", "superelement.py", "harmonic.py", "shell_ordering.py"):
+        try:
+            h.update((here / name).read_bytes())
+        except OSError:
+            h.update(name.encode())
+    return h.hexdigest()
+
+
 def cache_key(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz) -> str:
-    """SHA-256 of everything the generation pass depends on (geometry, mesh, material, sets)."""
+    """SHA-256 of everything the generation pass depends on (geometry, mesh, material, sets, and
+    the source of the code that computes it)."""
     h = hashlib.sha256()
     h.update(f"gyrofem-superelement-v{CACHE_VERSION}".encode())
+    h.update(_code_digest().encode())
     for a in (np.asarray(points, np.float64), np.asarray(elements, np.int64),
               np.asarray(interface_nodes, np.int64), np.asarray(fixed_nodes, np.int64)):
         h.update(str(a.shape).encode()); h.update(np.ascontiguousarray(a).tobytes())

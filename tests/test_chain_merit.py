@@ -10,6 +10,8 @@ at 10°): perturb the ceramic's piezoelectric tensor e and permittivity ε^S by 
   net), so the sense voltage is −q/(C + ΔC), not −q/C (seed eq. 6.10). The chain matches that
   quasi-static prediction and its closed form −2 + 2κ²/(1+κ²), 1/(1+κ²).
 * The offset in °/s (= c21/g) does not depend on e or ε^S.
+* In the limit where the seed's assumptions hold (plate constants, a plate thin next to its
+  wall) the voltage amplifier reaches ε33S/e31² within 0.1.
 """
 import time
 
@@ -115,3 +117,23 @@ def test_chain_voltage_amplifier_residual_is_the_sense_self_actuation(study):
     assert s.scale_factor_e31 == pytest.approx(-2 + 2 * k / (1 + k), abs=TOL["closed_form"])
     assert s.scale_factor_eps33s == pytest.approx(1 / (1 + k), abs=TOL["closed_form"])
     assert abs(s.offset_e31) < TOL["offset_deg_per_s"] and abs(s.offset_eps33s) < TOL["offset_deg_per_s"]
+
+
+def test_chain_voltage_amplifier_reaches_the_figure_of_merit_in_the_thin_plate_limit():
+    """The seed's ε33S/e31² (−2, +1) assumes the sense plate does not move its own mode shape
+    (eq. 6.10 with Ψ fixed) and a plate formulation (Θ ∝ e31, C_p ∝ ε33S: in 3-D the plate
+    constants ē31, ε̄33 of a ceramic with a free face, basis "plate"). Both hold for a plate thin
+    next to its wall: at t_c/t_w = 1/40 (0.05 mm PZT-5A on a 2 mm wall) the whole chain (3-D FE
+    model, reduction, FTR) gives the figure of merit within 0.1 (−1.958 / +0.978), the charge
+    amplifier 1/e31² within 0.1, and the residual is still the quasi-static self-actuation."""
+    st = mc.chain_sensitivities(mc.thin_plate_case_text(0.05e-3, 2.0e-3), step=0.01, bases=("plate",))
+    v, c = st.get("plate", "voltage"), st.get("plate", "charge")
+    tol = TOL["figure_of_merit"]
+    for got, want in ((v.scale_factor_e31, -2.0), (v.scale_factor_eps33s, 1.0),
+                      (v.zero_rate_output_e31, -2.0), (v.zero_rate_output_eps33s, 1.0),
+                      (c.scale_factor_e31, -2.0), (c.scale_factor_eps33s, 0.0),
+                      (c.zero_rate_output_e31, -2.0), (c.zero_rate_output_eps33s, 0.0)):
+        assert got == pytest.approx(want, abs=tol)
+    assert v.scale_factor_e31 == pytest.approx(v.predicted_e31, abs=TOL["quasi_static"])
+    assert v.scale_factor_eps33s == pytest.approx(v.predicted_eps33s, abs=TOL["quasi_static"])
+    assert abs(v.offset_e31) < TOL["offset_deg_per_s"] and abs(v.offset_eps33s) < TOL["offset_deg_per_s"]

@@ -58,6 +58,17 @@ Findings (coarse device, table of ``main``):
   ε33S/e31²; in the 3-D model the voltage-sensing figure of merit is (C + ΔC)/Θ², i.e. the
   ceramic's in-situ free permittivity over e².
 * The offset in °/s: |S| ~ 1e-4 in every basis (the O(k²) changes of g and ν).
+* Thin-plate limit (``--thin-plate``; plate basis, ē31 and ε̄33 the constants of a plate with a
+  free face, i.e. of the seed's plate formulation): the voltage-sensing sensitivities tend to the
+  seed's −2/+1 as the plate's self-actuation on its wall vanishes (t_c/t_w → 0):
+
+      t_c/t_w   1 (reference)   1/4        1/20       1/40       1/80
+      SF e31    −1.533          −1.724     −1.898     −1.958     −1.984
+      SF ε      +0.723          +0.847     +0.947     +0.978     +0.991
+
+  (charge amplifier −2.096 … −2.002 / +0.005 … 0.000). Within 0.1 of −2/+1 from t_c/t_w ≈ 1/20;
+  the reference proportions' residual is the wall's share of ΔC, matched by the quasi-static
+  formula to ~1.5e-3 at every thickness.
 """
 from __future__ import annotations
 
@@ -93,6 +104,22 @@ def coarse_case_text(n_circumferential: int = 16, n_axial: int = 4) -> str:
     text = re.sub(r"n_circumferential\s*=\s*\d+", f"n_circumferential = {int(n_circumferential)}", text)
     text = re.sub(r"n_axial\s*=\s*\d+", f"n_axial = {int(n_axial)}", text)
     return text
+
+
+def thin_plate_case_text(ceramic_thickness: float, wall_thickness: float, n_circumferential: int = 16,
+                         n_axial: int = 4) -> str:
+    """:func:`coarse_case_text` with other ceramic and wall thicknesses [m] (the thin-plate limit
+    of the figure of merit: a plate thin next to its wall hardly actuates it, κ_w² → 0)."""
+    import re
+    text = coarse_case_text(n_circumferential, n_axial)
+    text = re.sub(r"(\[ceramics\][^\[]*?thickness\s*=\s*)[0-9.eE+-]+", lambda m: m.group(1) + repr(float(ceramic_thickness)),
+                  text, flags=re.S)
+    return re.sub(r"wall_thickness\s*=\s*[0-9.eE+-]+", f"wall_thickness = {float(wall_thickness)!r}", text)
+
+
+#: (ceramic, wall) thicknesses [m] of the thin-plate sequence (``--thin-plate``): t_c/t_w = 1 (the
+#: reference proportions) down to 1/80
+THIN_PLATE_SEQUENCE = ((0.5e-3, 0.5e-3), (0.5e-3, 2.0e-3), (0.1e-3, 2.0e-3), (0.05e-3, 2.0e-3), (0.025e-3, 2.0e-3))
 
 
 # ----------------------------------------------------------------------------- material side
@@ -429,7 +456,20 @@ def main(argv=None) -> int:
     parser.add_argument("--n-axial", type=int, default=4)
     parser.add_argument("--step", type=float, default=0.01)
     parser.add_argument("--bases", default=",".join(BASES), help=f"comma-separated subset of {', '.join(BASES)}")
+    parser.add_argument("--thin-plate", action="store_true",
+                        help="plate-basis sensitivities along THIN_PLATE_SEQUENCE (ceramic thin next to its wall)")
     args = parser.parse_args(argv)
+    if args.thin_plate:
+        t0 = time.perf_counter()
+        print("t_c [mm]  t_w [mm]  t_c/t_w  κ²(tensor)  voltage SF e31 / eps (plate basis)  charge SF e31 / eps   seed −2/+1, −2/0")
+        for tc, tw in THIN_PLATE_SEQUENCE:
+            st = chain_sensitivities(thin_plate_case_text(tc, tw, args.n_circumferential, args.n_axial), args.step, ("plate",))
+            v, c = st.get("plate", "voltage"), st.get("plate", "charge")
+            print(f"{tc * 1e3:8.3f}  {tw * 1e3:8.3f}  {tc / tw:7.4f}  {st.kappa2:10.4f}  "
+                  f"{v.scale_factor_e31:+8.4f} / {v.scale_factor_eps33s:+7.4f}            "
+                  f"{c.scale_factor_e31:+8.4f} / {c.scale_factor_eps33s:+7.4f}", flush=True)
+        print(f"\n({time.perf_counter() - t0:.1f} s)")
+        return 0
     if args.case:
         from pathlib import Path
         text = Path(args.case).read_text(encoding="utf-8")

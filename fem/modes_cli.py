@@ -78,10 +78,10 @@ def write_outputs(mesh, model, modes, pair, prov, title: str, vtu=None, plot=Non
     """Mode shapes to VTU (ParaView) and the pair's radial patterns to PNG."""
     from fem.modes import ModeGeometry
     if vtu:
-        from fem.shell_output import write_modes_vtu
+        from fem.shell_output import solid_mode_fields, write_modes_vtu
         write_modes_vtu(vtu, mesh.shell.mid, mesh.shell.elements,
                         ModeGeometry(points=mesh.shell.mid, translation=model.dof_info["shell_translation"]),
-                        modes, prov)
+                        modes, prov, solids=solid_mode_fields(mesh, model, modes.shapes))
     if plot and pair is not None:
         from fem.shell_plots import plot_pair_radial
         geometry = ModeGeometry(points=model.dof_info["shell_points"], translation=model.dof_info["shell_translation"])

@@ -61,3 +61,37 @@ def test_modes_plain_cylinder_case_json(capsys, tmp_path):
     assert abs(delta / 0.308 - 1) < 3e-3
     assert abs(pair["frequency_split_hz"]) < 1e-6 * pair["frequencies_hz"][0]     # perfect cylinder
     assert (tmp_path / "m.vtu").exists() and (tmp_path / "p.png").exists()
+
+
+@pytest.mark.slow
+def test_modes_vtu_carries_wall_and_ceramics(capsys, tmp_path):
+    """The mode VTU of a device with plates (clamped reference device, coarse) holds the wall
+    (quad9) and every ceramic (hexahedron27) with the mode fields, and a bonded ceramic node
+    moves with the wall's surface point it is tied to (u = u_mid + ζ h/2 θ × d, exact tie)."""
+    import meshio
+    import numpy as np
+
+    code, res = _json(capsys, ["modes", "cases/reference_vcg_clamped.toml", "--n-modes", "4", "--json",
+                               "--vtu", str(tmp_path / "m.vtu")])
+    assert code == 0
+    m = meshio.read(tmp_path / "m.vtu")
+    kinds = [c.type for c in m.cells]
+    assert kinds[0] == "quad9" and "hexahedron27" in kinds
+    parts = np.concatenate([np.asarray(d).ravel() for d in m.cell_data["part"]])
+    assert set(parts.tolist()) == set(range(9))                   # wall + 8 ceramics
+    side = json.loads((tmp_path / "m.vtu.json").read_text())
+    assert side["parts"][0] == "wall" and len(side["parts"]) == 9
+    key = next(k for k in m.point_data if k.startswith("mode_2_"))
+    U = m.point_data[key]
+    import meshes
+    from fem.case import load_case
+    mesh = meshes.build(load_case("cases/reference_vcg_clamped.toml"))
+    n_wall = len(mesh.shell.mid)
+    assert len(m.points) == n_wall + sum(len(p.points) for p in mesh.solids)
+    tie = next(t for t in mesh.ties if t.solid_part == "ceramic_1")
+    u_solid = U[n_wall + np.asarray(tie.solid_nodes)]
+    u_wall = U[np.asarray(tie.shell_nodes)]
+    scale = np.abs(U[:n_wall]).max()
+    # the bonded face follows the wall: equal up to the fibre-rotation term ζ h/2 θ × d (≈ h n²/2a)
+    assert np.abs(u_solid - u_wall).max() < 0.2 * scale
+    assert np.abs(u_solid).max() > 0.05 * scale

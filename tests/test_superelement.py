@@ -137,10 +137,12 @@ def test_symmetry_detection_rejects_a_perturbed_mesh(coarse):
     assert S.symmetry_order(pts, coarse["base"].elements)[0] < 8
 
 
-def test_point_mass_device_keeps_the_superelement(coarse):
-    """A lip point mass adds wall grid lines at θ_m + k·45° (meshes.layout.build_grid symmetry), so
-    the base mesh stays 8-fold symmetric and is reduced; split, mode angle and Bryan factor equal
-    the solid-base model's (1e-5 in frequency, 1e-3 of the split, 0.01°)."""
+@pytest.mark.parametrize("imperfection", ["point_mass", "misplaced_plate"])
+def test_imperfect_device_keeps_the_superelement(coarse, imperfection):
+    """A lip point mass adds wall grid lines at θ_m + k·45° (meshes.layout.build_grid symmetry); a
+    misplaced flat-bonded plate (dθ 1°, dz 0.1 mm) is re-meshed inside its nominal flat. Either
+    way the base mesh stays 8-fold symmetric and is reduced; split, mode angle and Bryan factor
+    equal the solid-base model's (1e-5 in frequency, 1e-3 of the split, 0.01°)."""
     import math
 
     import meshes
@@ -148,8 +150,13 @@ def test_point_mass_device_keeps_the_superelement(coarse):
     from fem.assemble import assemble
     from fem.case import Imperfections, PointMassSpec
     from fem.modes_cli import compute
-    case = dataclasses.replace(coarse["case"], imperfections=Imperfections(point_masses=(
-        PointMassSpec(1e-6, math.radians(15.0), coarse["case"].cylinder.length, "lip", "mid"),)))
+    if imperfection == "point_mass":
+        case = dataclasses.replace(coarse["case"], imperfections=Imperfections(point_masses=(
+            PointMassSpec(1e-6, math.radians(15.0), coarse["case"].cylinder.length, "lip", "mid"),)))
+    else:
+        cer = list(coarse["case"].ceramics)
+        cer[1] = dataclasses.replace(cer[1], dtheta=math.radians(1.0), dz=1e-4)
+        case = dataclasses.replace(coarse["case"], ceramics=tuple(cer))
     mesh = meshes.build(case)
     base = next(p for p in mesh.solids if p.name == "base")
     assert S.symmetry_order(base.points, base.elements)[0] == 8

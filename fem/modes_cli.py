@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     from fem.case import default_case, load_case
     from fem.modes import mode_table
     from fem.progress import stage
-    from fem.provenance import provenance
+    from fem.provenance import model_provenance, provenance
 
     if args.n_modes < 2:
         raise GyrofemInputError(f"--n-modes must be >= 2, got {args.n_modes}")
@@ -119,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     modes, pair, pair_json, pair_note = compute(
         case, mesh, model, n_modes=args.n_modes, target_hz=args.target_hz, n=args.n,
         rotation_rate=args.rotation_rate, rotating_method=args.rotating_method, electrodes=args.electrodes)
-    prov = provenance(case_text=case_text, case_path=args.case, dofs=int(model.ndof))
+    prov = provenance(case_text=case_text, case_path=args.case, dofs=int(model.ndof), **model_provenance(model))
     write_outputs(mesh, model, modes, pair, prov, f"{case.name}: n = {args.n} pair", args.vtu, args.plot)
     result = {"case": case.name, "dofs": int(model.ndof), "electrodes": args.electrodes,
               "modes": mode_table(modes), "pair": pair_json, "provenance": prov}

@@ -42,3 +42,16 @@ def provenance(case_text: str | None = None, case_path: str | None = None, **ext
         record["case_text"] = case_text
     record.update(extra)
     return record
+
+
+def model_provenance(model) -> dict:
+    """What of an assembled model a result depends on beyond the case text: how the base entered
+    (``"superelement"`` with its modes and cutoff, or ``"solid"``)."""
+    info = getattr(model, "dof_info", {}) or {}
+    out = {}
+    if "base_model" in info:
+        out["base_model"] = info["base_model"]
+        se = info.get("superelements", {}).get("base")
+        if se:
+            out["base_superelement"] = {k: se[k] for k in ("interface_nodes", "modes", "cutoff_hz", "symmetry_order")}
+    return out

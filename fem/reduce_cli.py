@@ -80,13 +80,13 @@ def mesh_sizes(mesh) -> dict:
 
 def reduce_case(case_path=None, sense="voltage", target_hz=None, nev=12, static_correction=True, residual_modes=16):
     """The ReducedModel of a case (with provenance), plus the case/mesh/model it came from."""
-    from fem.provenance import provenance
+    from fem.provenance import model_provenance, provenance
     from fem.reduce import two_mode
 
     case, mesh, model = build(case_path)
     prov = provenance(case_text=getattr(case, "text", None) or None,
                       case_path=None if case_path is None else str(case_path),
-                      dofs=int(model.ndof), mesh=mesh_sizes(mesh))
+                      dofs=int(model.ndof), mesh=mesh_sizes(mesh), **model_provenance(model))
     reduced = two_mode(model, conditions_for(model, sense), target_hz=target_hz, damping=damping_spec(case),
                        nev=nev, static_correction=static_correction, residual_modes=residual_modes, provenance=prov)
     return reduced, (case, mesh, model)

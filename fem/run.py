@@ -76,7 +76,7 @@ def run_case(case_path=None, output=None, points: int = 400) -> dict:
     from fem.modes import mode_table
     from fem.modes_cli import compute as compute_modes, write_outputs as write_mode_outputs
     from fem.progress import stage
-    from fem.provenance import provenance
+    from fem.provenance import model_provenance, provenance
     from fem.reduce import two_mode
     from fem.reduce_cli import damping_spec, mesh_sizes
 
@@ -88,7 +88,8 @@ def run_case(case_path=None, output=None, points: int = 400) -> dict:
         mesh = meshes.build(case)
     with stage("assembling the coupled model"):
         model = assemble(mesh, case)
-    prov = provenance(case_text=case.text or None, case_path=case.source, dofs=int(model.ndof), mesh=mesh_sizes(mesh))
+    prov = provenance(case_text=case.text or None, case_path=case.source, dofs=int(model.ndof), mesh=mesh_sizes(mesh),
+                      **model_provenance(model))
     summary = {"case": case.name, "dofs": int(model.ndof), "analyses": sorted(wanted), "nets": list(model.net_names)}
     if "base_model" in model.dof_info:
         summary["base_model"] = model.dof_info["base_model"]

@@ -111,7 +111,7 @@ def _tie_transform(n_shell: int, offsets: dict, sizes: dict, ties, shell_mesh) -
     return sp.csr_matrix((np.concatenate(vals), (R, C)), shape=(n_phys, indep.size)), indep
 
 
-def _base_superelement(part, case, ties, cutoff_hz):
+def _base_superelement(part, case, ties, cutoff_hz, symmetry=True):
     """Craig–Bampton superelement of the base part (``fem.superelement``) on the nodes it shares
     with the wall (its tie set), clamped on its ``clamp`` face; the ties re-indexed onto the
     superelement's interface nodes (its local DOFs 3·j + c, j the interface index)."""
@@ -126,7 +126,7 @@ def _base_superelement(part, case, ties, cutoff_hz):
     clamp = _face_nodes(part, "clamp") if ("clamp" in part.face_sets or "clamp" in part.node_sets) else np.zeros(0, np.int64)
     with stage(f"base superelement ({len(part.points)} nodes -> {iface.size} interface nodes + modes below "
                f"{cutoff_hz:g} Hz)"):
-        se = part_superelement(part, case.material(part.material), iface, clamp, cutoff_hz)
+        se = part_superelement(part, case.material(part.material), iface, clamp, cutoff_hz, symmetry=symmetry)
     local = -np.ones(len(part.points), np.int64)
     local[se.interface_nodes] = np.arange(len(se.interface_nodes))
     new_ties = [dataclasses.replace(t, solid_nodes=local[np.asarray(t.solid_nodes, dtype=np.int64)])
@@ -189,7 +189,8 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
         from fem.superelement import symmetry_order
         for p in parts:
             if p.name == "base" and p.poling is None:
-                if symmetry_order(p.points, p.elements)[0] < 2:
+                sym = symmetry_order(p.points, p.elements)
+                if sym[0] < 2:
                     # an imperfection's grid line through the wall foot breaks the base mesh's
                     # symmetry: the direct Craig-Bampton generation (54k-DOF constraint modes, ~40 s)
                     # would cost more than the solid base in one solve, so the base stays solid
@@ -198,7 +199,7 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
                     log("base mesh not cyclically symmetric (an imperfection's grid line runs through the wall "
                         "foot): the full solid base is used")
                     continue
-                superelements[p.name], ties = _base_superelement(p, case, ties, base.superelement_cutoff_hz)
+                superelements[p.name], ties = _base_superelement(p, case, ties, base.superelement_cutoff_hz, sym)
                 base_model = "superelement"
     offsets, sizes = {}, {}
     off = n_shell

@@ -91,12 +91,10 @@ def run_case(case_path=None, output=None, points: int = 400) -> dict:
     prov = provenance(case_text=case.text or None, case_path=case.source, dofs=int(model.ndof), mesh=mesh_sizes(mesh),
                       **model_provenance(model))
     summary = {"case": case.name, "dofs": int(model.ndof), "analyses": sorted(wanted), "nets": list(model.net_names)}
-    if "base_model" in model.dof_info:
-        summary["base_model"] = model.dof_info["base_model"]
-        se = model.dof_info.get("superelements", {}).get("base")
-        if se:
-            summary["base_superelement"] = {k: se[k] for k in ("interface_nodes", "modes", "cutoff_hz", "symmetry_order",
-                                                                "solid_dofs_replaced", "generation_s", "cache_hit")}
+    summary.update(model_provenance(model))
+    se = model.dof_info.get("superelements", {}).get("base")
+    if se:
+        summary["base_superelement"].update({k: se[k] for k in ("solid_dofs_replaced", "generation_s", "cache_hit")})
 
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=".gyrofem-", dir=out_dir.parent))

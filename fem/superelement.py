@@ -190,9 +190,7 @@ def cyclic_basis(n_nodes: int, P: np.ndarray, N: int, on_axis: np.ndarray) -> Cy
             blocks.append(np.full(n_orb, k)); nodes.append(orbits[:, 0])
             col += n_orb
     axis = np.flatnonzero(on_axis)
-    for comp, k in ((2, 0), (0, 1 if N > 1 else 0), (1, 1 if N > 1 else 0)):
-        if N == 2 and comp < 2:
-            k = 1
+    for comp, k in ((2, 0), (0, 1), (1, 1)):          # axis: z in H_0, x and y in H_1 (N ≥ 2)
         rows.append(3 * axis + comp); cols.append(col + np.arange(axis.size)); vals.append(np.ones(axis.size))
         blocks.append(np.full(axis.size, k)); nodes.append(axis)
         col += axis.size
@@ -390,7 +388,8 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
 
     ``interface_nodes``: node indices shared with the rest of the model (all 3 DOFs);
     ``fixed_nodes``: clamped nodes; ``mats``: the part's assembled :class:`fem.solid.SolidMatrices`
-    (assembled here if None); ``symmetry=False`` forces the direct reduction."""
+    (assembled here if None); ``symmetry``: True (detect), False (direct reduction) or a
+    precomputed (N, P) of :func:`symmetry_order`."""
     from fem.solid import assemble_solid
     t0 = time.perf_counter()
     points = np.asarray(points, float)
@@ -405,7 +404,10 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
     n_nodes = len(points)
     dof = lambda nodes: (3 * nodes[:, None] + np.arange(3)).ravel()  # noqa: E731
     b_phys = dof(iface)
-    N, P = symmetry_order(points, elements) if symmetry else (1, None)
+    if isinstance(symmetry, tuple):
+        N, P = symmetry
+    else:
+        N, P = symmetry_order(points, elements) if symmetry else (1, None)
     if N > 1:
         err = max(commutes(K, P, N), commutes(M, P, N), commutes(G, P, N))
         if err > 1e-9:
@@ -546,14 +548,16 @@ def store_cached(key: str, se: Superelement) -> Path | None:
 
 
 def part_superelement(part, material, interface_nodes, fixed_nodes, cutoff_hz: float, *, use_cache: bool = True,
-                      log=None) -> Superelement:
-    """The superelement of a mesh :class:`meshes.types.SolidPart` (from the cache if generated before)."""
+                      log=None, symmetry=True) -> Superelement:
+    """The superelement of a mesh :class:`meshes.types.SolidPart` (from the cache if generated
+    before; ``symmetry`` as in :func:`generate`)."""
     key = cache_key(part.points, part.elements, material, interface_nodes, fixed_nodes, cutoff_hz)
     if use_cache:
         se = load_cached(key)
         if se is not None:
             return se
-    se = generate(part.points, part.elements, material, interface_nodes, fixed_nodes, cutoff_hz, log=log)
+    se = generate(part.points, part.elements, material, interface_nodes, fixed_nodes, cutoff_hz, log=log,
+                  symmetry=symmetry)
     if use_cache:
         path = store_cached(key, se)
         se = Superelement(se.interface_nodes, se.K, se.M, se.G, se.mode_frequencies_hz, se.mode_harmonics,

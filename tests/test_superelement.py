@@ -112,6 +112,30 @@ def test_superelement_device_equals_the_solid_base_device(coarse):
     assert abs(se[1][1] - se[1][0]) / se[1][0] < 1e-6             # the ideal pair stays degenerate
 
 
+def test_superelement_admittance_equals_the_solid_base(coarse):
+    """Admittance of the primary drive net (others open, Q = 2400) around the pair: k_eff (eq. 2.19,
+    from the polished extrema) equals the solid-base model's within 1e-4 and |Y| away from the
+    resonances within 1e-5 — the electrode coupling is untouched by the condensation of the
+    (non-piezoelectric) base. At the resonance a relative frequency shift δ moves a response
+    sampled on a fixed grid by up to 2Qδ; with δ ≤ 1e-6 (measured 9e-7) the peak radial amplitude
+    per volt must agree within 2Q·1e-6 ≈ 5e-3."""
+    from fem.assemble import assemble
+    from fem.harmonic import Damping, analyse_sweep
+    case, mesh = coarse["case"], coarse["mesh"]
+    out = {}
+    for model in ("solid", "superelement"):
+        c = dataclasses.replace(case, base=dataclasses.replace(case.base, model=model))
+        m = assemble(mesh, c)
+        out[model] = analyse_sweep(m, "primary_drive", "open", np.linspace(12.85e3, 13.1e3, 201),
+                                   damping=Damping(quality_factor=2400.0), n_modes=20)
+    a, b = out["superelement"], out["solid"]
+    assert a["k_eff"]["k_eff"] == pytest.approx(b["k_eff"]["k_eff"], rel=1e-4)
+    assert a["peak_radial_m_per_V"] == pytest.approx(b["peak_radial_m_per_V"], rel=2 * 2400.0 * 1e-6)
+    ya, yb = np.asarray(a["admittance_S"]["abs"]), np.asarray(b["admittance_S"]["abs"])
+    far = np.r_[0:20, len(ya) - 20:len(ya)]                        # the band ends, off the pair
+    np.testing.assert_allclose(ya[far], yb[far], rtol=1e-5)
+
+
 def test_cache_roundtrip_and_key(coarse, tmp_path, monkeypatch):
     from fem import superelement as S
     monkeypatch.setenv("GYROFEM_CACHE_DIR", str(tmp_path))

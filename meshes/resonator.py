@@ -34,11 +34,13 @@ def _point_masses(case: Case, shell) -> tuple:
 
 
 def _layout_symmetry(case: Case) -> int:
-    """Order S of the nominal ceramic layout's rotational symmetry (count if equally spaced, else 1).
-    The base section is made S-fold symmetric too (its centre has N/6-fold symmetry)."""
+    """Order S of the nominal ceramic layout's rotational symmetry (count if equally spaced, else 1;
+    8 without plates). The base section is made S-fold symmetric too (its centre has N/6-fold
+    symmetry, and a V-fold mesh splits the n pair when V divides 2n: without plates S = 8 keeps a
+    plain cylinder's n = 2 pair degenerate on coarse grids, where 24 elements around gave V = 4)."""
     n = len(case.ceramics)
     if n == 0:
-        return 1
+        return 8
     th = np.sort(np.mod([c.theta for c in case.ceramics], 2 * np.pi))
     gaps = np.diff(np.append(th, th[0] + 2 * np.pi))
     return n if np.allclose(gaps, 2 * np.pi / n, atol=1e-12) else 1

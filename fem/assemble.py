@@ -318,6 +318,7 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False) -> FEModel:
     if base_model is not None:
         dof_info["base_model"] = base_model
     if superelements:
+        dof_info["superelement_objects"] = dict(superelements)   # for output (fem.superelement.recover)
         dof_info["superelements"] = {name: {
             "interface_nodes": int(len(se.interface_nodes)), "modes": int(se.n_modes),
             "cutoff_hz": se.cutoff_hz, "symmetry_order": int(se.symmetry_order),

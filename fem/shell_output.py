@@ -2,7 +2,8 @@
 
 One point-data vector field per mode (``mode_<k>_<f>Hz``, the translation of the M-normalised
 mode, m/√kg) plus ``radial_<k>`` (u·e_r) on the quad9 mid-surface mesh and, when given, on the
-hexahedron27 solid parts (ceramics; the base when it is solid), with a cell-data ``part`` index
+hexahedron27 solid parts (ceramics and base; a superelement base recovered by
+fem.superelement.recover, single precision), with a cell-data ``part`` index
 (0 = wall, then the solids in order; names in the JSON sidecar with the frequencies and the
 provenance).
 """
@@ -50,17 +51,27 @@ def write_modes_vtu(path, points: np.ndarray, elements: np.ndarray, geometry, mo
 
 
 def solid_mode_fields(mesh, model, shapes) -> list:
-    """(name, points, elements, U (P, 3, k)) of every solid part whose nodal displacements the
-    model carries (u = T r); a superelement part (the base by default) has only its interface
-    and modal coordinates, so it is left out."""
+    """(name, points, elements, U (P, 3, k)) of every solid part (u = T r). A superelement part
+    (the base by default) carries only its interface and modal coordinates; its field is
+    recovered by :func:`fem.superelement.recover` (single precision), or the part is left out
+    when the superelement has no recovery data."""
     T = model.T
     if T is None:
         return []
     offsets = model.dof_info.get("solid_offsets", {})
-    skip = set(model.dof_info.get("superelements", {}))
+    ses = model.dof_info.get("superelement_objects", {})
     out = []
     for p in mesh.solids:
-        if p.name in skip or p.name not in offsets:
+        if p.name not in offsets:
+            continue
+        if p.name in ses:
+            from fem.superelement import recover
+            se = ses[p.name]
+            coords = np.asarray(T[offsets[p.name]:offsets[p.name] + se.ndof] @ shapes)
+            u = recover(se, p.points, p.elements, coords)
+            if u is None:
+                continue
+            out.append((p.name, p.points, p.elements, u.reshape(len(p.points), 3, -1)))
             continue
         n = 3 * len(p.points)
         rows = T[offsets[p.name]:offsets[p.name] + n]

@@ -53,7 +53,7 @@ import scipy.sparse as sp
 from fem.errors import GyrofemInputError
 
 #: format of the cached generation-pass files (bump when the content or its meaning changes)
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,9 @@ class Superelement:
     cutoff_hz: float
     symmetry_order: int
     meta: dict = field(default_factory=dict)
+    #: per harmonic block (cyclic generation only): interior basis columns, W_k, Ψ_k, Φ_k in single
+    #: precision — enough to recover the part's displacement field for output (:func:`recover`)
+    recovery: tuple | None = None
 
     @property
     def n_interface_dofs(self) -> int:
@@ -334,8 +337,9 @@ def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float, start: int = 8)
     return lam, phi / mn
 
 
-def _cb_block(K, M, G, i, b, cutoff_hz, timings=None):
-    """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ."""
+def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
+    """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ
+    (``keep``: a list that receives (Ψ, Φ))."""
     from fem.harmonic import SparseFactor
     K = sp.csr_matrix(K); M = sp.csr_matrix(M); G = sp.csr_matrix(G)
     Kii, Kib, Kbb = K[i][:, i].tocsr(), K[i][:, b].toarray(), K[b][:, b].toarray()
@@ -370,6 +374,8 @@ def _cb_block(K, M, G, i, b, cutoff_hz, timings=None):
     Mh[nb:, nb:] = np.eye(nq)
     Gh[:nb, :nb] = Ghat_bb; Gh[nb:, :nb] = Ghat_qb; Gh[:nb, nb:] = Ghat_bq; Gh[nb:, nb:] = Ghat_qq
     Gh = 0.5 * (Gh - Gh.T)
+    if keep is not None:
+        keep.append((Psi, Phi))
     return Kh, Mh, Gh, lam
 
 
@@ -434,7 +440,7 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
     # physical interface rows of V, in the order of b_phys
     Vb = V[b_phys].tocsc()
     Ks, Ms, Gs = [], [], []
-    Wcols, lams, harms = [], [], []
+    Wcols, lams, harms, rec = [], [], [], []
     blocks = np.unique(basis.block)
     tp = time.perf_counter()
     projected = [harmonic_blocks(A, basis, [int(k) for k in blocks]) for A in (K, M, G)]
@@ -446,9 +452,12 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
         Kk, Mk, Gk = (pr[int(k)][loc][:, loc].tocsr() for pr in projected)
         is_b = col_iface[cols]
         b_loc, i_loc = np.flatnonzero(is_b), np.flatnonzero(~is_b)
-        Kh, Mh, Gh, lam = _cb_block(Kk, Mk, Gk, i_loc, b_loc, cutoff_hz, timings)
+        kept = []
+        Kh, Mh, Gh, lam = _cb_block(Kk, Mk, Gk, i_loc, b_loc, cutoff_hz, timings, keep=kept)
         Ks.append(Kh); Ms.append(Mh); Gs.append(Gh)
         Wcols.append(Vb[:, cols[b_loc]].toarray())          # (nb, nb_k): u_B = W u_k,b
+        rec.append((cols[i_loc].astype(np.int32), Wcols[-1].astype(np.float32),
+                    kept[0][0].astype(np.float32), kept[0][1].astype(np.float32)))
         lams.append(lam); harms.append(np.full(lam.size, int(k)))
         if log is not None:
             log(f"harmonic block k = {int(k)}: {i_loc.size} interior + {b_loc.size} interface DOFs, "
@@ -469,7 +478,36 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
     lam = np.concatenate(lams)
     return Superelement(iface, 0.5 * (Kt + Kt.T), 0.5 * (Mt + Mt.T), 0.5 * (Gt - Gt.T),
                         np.sqrt(np.maximum(lam, 0)) / (2 * math.pi), np.concatenate(harms), float(cutoff_hz), N,
-                        {"generation_s": time.perf_counter() - t0, "blocks": int(blocks.size), "timings_s": timings})
+                        {"generation_s": time.perf_counter() - t0, "blocks": int(blocks.size), "timings_s": timings},
+                        tuple(rec))
+
+
+def recover(se: Superelement, points, elements, coords: np.ndarray) -> np.ndarray | None:
+    """Displacements (3 n_nodes, k) of the whole part from its superelement coordinates ``coords``
+    ((3 n_B + n_η, k): [u_B, η]): u_i,k = Ψ_k W_kᵀ u_B + Φ_k η_k per harmonic block, mapped back by
+    the cyclic basis; clamped DOFs zero. None if ``se`` carries no recovery data (direct reduction).
+    Single precision (output only)."""
+    if se.recovery is None:
+        return None
+    points = np.asarray(points, float)
+    N, P = symmetry_order(points, elements)
+    if N != se.symmetry_order:
+        return None
+    tol = 1e-9 * max(1.0, float(np.ptp(points, axis=0).max())) + 1e-12
+    basis = cyclic_basis(len(points), P, N, np.hypot(points[:, 0], points[:, 1]) <= tol)
+    coords = np.asarray(coords, float)
+    coords = coords[:, None] if coords.ndim == 1 else coords
+    nb = se.n_interface_dofs
+    uB, eta = coords[:nb], coords[nb:]
+    u = np.zeros((3 * len(points), coords.shape[1]))
+    u[(3 * np.asarray(se.interface_nodes)[:, None] + np.arange(3)).ravel()] = uB
+    q0 = 0
+    for cols_i, W, Psi, Phi in se.recovery:
+        nq = Phi.shape[1]
+        ui = Psi @ (W.T @ uB) + Phi @ eta[q0:q0 + nq]
+        u += basis.V[:, cols_i] @ ui
+        q0 += nq
+    return u
 
 
 # --------------------------------------------------------------------------- cache
@@ -521,9 +559,12 @@ def load_cached(key: str) -> Superelement | None:
         with np.load(path, allow_pickle=False) as z:
             if str(z["key"]) != key or int(z["version"]) != CACHE_VERSION:
                 return None
+            n_rec = int(z["n_recovery"]) if "n_recovery" in z else 0
+            rec = tuple(tuple(z[f"rec_{name}_{j}"] for name in ("cols", "W", "Psi", "Phi")) for j in range(n_rec))
             return Superelement(z["interface_nodes"], z["K"], z["M"], z["G"], z["mode_frequencies_hz"],
                                 z["mode_harmonics"], float(z["cutoff_hz"]), int(z["symmetry_order"]),
-                                {"generation_s": float(z["generation_s"]), "cache": str(path), "cache_hit": True})
+                                {"generation_s": float(z["generation_s"]), "cache": str(path), "cache_hit": True},
+                                rec or None)
     except (OSError, KeyError, ValueError):
         return None
 
@@ -540,7 +581,10 @@ def store_cached(key: str, se: Superelement) -> Path | None:
         np.savez(tmp, key=key, version=CACHE_VERSION, interface_nodes=se.interface_nodes, K=se.K, M=se.M, G=se.G,
                  mode_frequencies_hz=se.mode_frequencies_hz, mode_harmonics=se.mode_harmonics,
                  cutoff_hz=se.cutoff_hz, symmetry_order=se.symmetry_order,
-                 generation_s=float(se.meta.get("generation_s", 0.0)))
+                 generation_s=float(se.meta.get("generation_s", 0.0)),
+                 n_recovery=len(se.recovery or ()),
+                 **{f"rec_{name}_{j}": arr for j, block in enumerate(se.recovery or ())
+                    for name, arr in zip(("cols", "W", "Psi", "Phi"), block)})
         os.replace(tmp, path)
         return path
     except OSError:
@@ -560,7 +604,6 @@ def part_superelement(part, material, interface_nodes, fixed_nodes, cutoff_hz: f
                   symmetry=symmetry)
     if use_cache:
         path = store_cached(key, se)
-        se = Superelement(se.interface_nodes, se.K, se.M, se.G, se.mode_frequencies_hz, se.mode_harmonics,
-                          se.cutoff_hz, se.symmetry_order, dict(se.meta, cache=str(path) if path else None,
-                                                                 cache_hit=False))
+        import dataclasses
+        se = dataclasses.replace(se, meta=dict(se.meta, cache=str(path) if path else None, cache_hit=False))
     return se

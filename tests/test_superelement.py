@@ -85,7 +85,8 @@ def test_cyclic_generation_equals_direct_craig_bampton(coarse):
 
 
 def test_superelement_device_equals_the_solid_base_device(coarse):
-    """Statics exactly, the n = 2 pair and Bryan factor within 1e-5 of the full hexahedral base."""
+    """Statics exactly (the wall's, and the base's own field recovered from the superelement to
+    single precision), the n = 2 pair and Bryan factor within 1e-5 of the full hexahedral base."""
     import scipy.sparse.linalg as spla
 
     from fem.assemble import assemble
@@ -99,8 +100,17 @@ def test_superelement_device_equals_the_solid_base_device(coarse):
         j = list(m.net_names).index("primary_drive")
         r = spla.spsolve(m.K.tocsc(), m.theta[:, j])            # static response to 1 V on the drive net
         out[model] = (m, np.array(pj["frequencies_hz"]), pj["bryan_factor"], m.dof_info["shell_translation"] @ r,
-                      m.theta[:, j] @ r)
+                      m.theta[:, j] @ r, r)
     solid, se = out["solid"], out["superelement"]
+    # the base's own static field, recovered from the superelement coordinates (single precision)
+    from fem.superelement import recover
+    base = coarse["base"]
+    off_s = solid[0].dof_info["solid_offsets"]["base"]
+    u_solid = solid[0].T[off_s:off_s + 3 * len(base.points)] @ solid[5]
+    sobj = se[0].dof_info["superelement_objects"]["base"]
+    off = se[0].dof_info["solid_offsets"]["base"]
+    u_se = recover(sobj, base.points, base.elements, se[0].T[off:off + sobj.ndof] @ se[5])[:, 0]
+    np.testing.assert_allclose(u_se, u_solid, rtol=0, atol=1e-5 * np.abs(u_solid).max())
     assert se[0].ndof < 0.5 * solid[0].ndof
     info = se[0].dof_info["superelements"]["base"]
     assert info["symmetry_order"] == 8 and info["modes"] > 0 and max(info["mode_frequencies_hz"]) < 2e5

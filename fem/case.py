@@ -894,6 +894,8 @@ def load_case_text(text: str, source: str = "<text>") -> Case:
                         _material_name(bt, "material", "steel", overrides),
                         bt.string("model", "superelement", choices=("superelement", "solid")),
                         bt.number("superelement_cutoff_hz", 2.0e5, positive=True, unit="Hz"))
+        if getattr(_material_obj(base.material, overrides), "youngs_modulus", None) is None:
+            bt.fail("material", f"'{base.material}' is not an isotropic (elastic) material: the base disk and stem are steel-like solids")
         if base.stem_radius >= 0.95 * cyl.inner_radius:
             bt.fail("stem_radius", f"stem radius {base.stem_radius:g} m must be below the wall's inner radius "
                                    f"{cyl.inner_radius:g} m (by 5 %)")

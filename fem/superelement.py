@@ -565,7 +565,7 @@ def load_cached(key: str) -> Superelement | None:
                                 z["mode_harmonics"], float(z["cutoff_hz"]), int(z["symmetry_order"]),
                                 {"generation_s": float(z["generation_s"]), "cache": str(path), "cache_hit": True},
                                 rec or None)
-    except (OSError, KeyError, ValueError):
+    except Exception:            # unreadable, truncated or foreign file: regenerate (and overwrite)
         return None
 
 

@@ -160,6 +160,12 @@ def test_cache_roundtrip_and_key(coarse, tmp_path, monkeypatch):
     assert k1 != S.cache_key(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 2e5)
     moved = c["base"].points.copy(); moved[0, 2] += 1e-7
     assert k1 != S.cache_key(moved, c["base"].elements, c["mat"], c["iface"], c["clamp"], 1e5)
+    # a truncated cache file is regenerated and overwritten, not an error
+    (path,) = tmp_path.glob("superelement-*.npz")
+    path.write_bytes(path.read_bytes()[:1000])
+    redone = S.part_superelement(c["base"], c["mat"], c["iface"], c["clamp"], 1e5)
+    assert redone.meta["cache_hit"] is False and np.array_equal(redone.K, first.K)
+    assert S.part_superelement(c["base"], c["mat"], c["iface"], c["clamp"], 1e5).meta["cache_hit"] is True
     monkeypatch.setenv("GYROFEM_CACHE_DIR", "off")
     assert S.cache_dir() is None and S.load_cached(k1) is None
 

@@ -117,7 +117,7 @@ def _base_superelement(part, case, ties, cutoff_hz, symmetry=True):
     superelement's interface nodes (its local DOFs 3·j + c, j the interface index)."""
     import dataclasses
 
-    from fem.progress import stage
+    from fem.progress import log, stage
     from fem.superelement import part_superelement
     own = [t for t in ties if t.solid_part == part.name]
     if not own:
@@ -126,7 +126,12 @@ def _base_superelement(part, case, ties, cutoff_hz, symmetry=True):
     clamp = _face_nodes(part, "clamp") if ("clamp" in part.face_sets or "clamp" in part.node_sets) else np.zeros(0, np.int64)
     with stage(f"base superelement ({len(part.points)} nodes -> {iface.size} interface nodes + modes below "
                f"{cutoff_hz:g} Hz)"):
-        se = part_superelement(part, case.material(part.material), iface, clamp, cutoff_hz, symmetry=symmetry)
+        se = part_superelement(part, case.material(part.material), iface, clamp, cutoff_hz, symmetry=symmetry,
+                               log=lambda msg: log("  generation pass, " + msg))
+    if se.meta.get("cache_hit"):
+        log(f"  base superelement from the cache ({se.meta.get('cache')}; GYROFEM_CACHE_DIR=off regenerates)")
+    elif se.meta.get("cache"):
+        log(f"  base superelement cached in {se.meta.get('cache')}")
     local = -np.ones(len(part.points), np.int64)
     local[se.interface_nodes] = np.arange(len(se.interface_nodes))
     new_ties = [dataclasses.replace(t, solid_nodes=local[np.asarray(t.solid_nodes, dtype=np.int64)])

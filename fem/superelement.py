@@ -487,7 +487,15 @@ def recover(se: Superelement, points, elements, coords: np.ndarray) -> np.ndarra
     ((3 n_B + n_η, k): [u_B, η]): u_i,k = Ψ_k W_kᵀ u_B + Φ_k η_k per harmonic block, mapped back by
     the cyclic basis; clamped DOFs zero. None if ``se`` carries no recovery data (direct reduction).
     Single precision (output only)."""
-    if se.recovery is None:
+    blocks = se.recovery
+    if blocks is None and se.meta.get("recovery_blocks") and se.meta.get("cache"):
+        try:
+            with np.load(se.meta["cache"], allow_pickle=False) as z:
+                blocks = tuple(tuple(z[f"rec_{name}_{j}"] for name in ("cols", "W", "Psi", "Phi"))
+                               for j in range(int(se.meta["recovery_blocks"])))
+        except Exception:
+            blocks = None
+    if blocks is None:
         return None
     points = np.asarray(points, float)
     N, P = symmetry_order(points, elements)
@@ -502,7 +510,7 @@ def recover(se: Superelement, points, elements, coords: np.ndarray) -> np.ndarra
     u = np.zeros((3 * len(points), coords.shape[1]))
     u[(3 * np.asarray(se.interface_nodes)[:, None] + np.arange(3)).ravel()] = uB
     q0 = 0
-    for cols_i, W, Psi, Phi in se.recovery:
+    for cols_i, W, Psi, Phi in blocks:
         nq = Phi.shape[1]
         ui = Psi @ (W.T @ uB) + Phi @ eta[q0:q0 + nq]
         u += basis.V[:, cols_i] @ ui
@@ -560,11 +568,11 @@ def load_cached(key: str) -> Superelement | None:
             if str(z["key"]) != key or int(z["version"]) != CACHE_VERSION:
                 return None
             n_rec = int(z["n_recovery"]) if "n_recovery" in z else 0
-            rec = tuple(tuple(z[f"rec_{name}_{j}"] for name in ("cols", "W", "Psi", "Phi")) for j in range(n_rec))
+            # the recovery data (most of the file) is read only when a field is recovered
             return Superelement(z["interface_nodes"], z["K"], z["M"], z["G"], z["mode_frequencies_hz"],
                                 z["mode_harmonics"], float(z["cutoff_hz"]), int(z["symmetry_order"]),
-                                {"generation_s": float(z["generation_s"]), "cache": str(path), "cache_hit": True},
-                                rec or None)
+                                {"generation_s": float(z["generation_s"]), "cache": str(path), "cache_hit": True,
+                                 "recovery_blocks": n_rec})
     except Exception:            # unreadable, truncated or foreign file: regenerate (and overwrite)
         return None
 

@@ -156,6 +156,10 @@ def test_cache_roundtrip_and_key(coarse, tmp_path, monkeypatch):
     assert again.meta["cache_hit"] is True
     for a, b in ((first.K, again.K), (first.M, again.M), (first.G, again.G)):
         assert np.array_equal(a, b)
+    x = np.random.default_rng(1).standard_normal((first.ndof, 2))       # field recovery, read lazily
+    u1 = S.recover(first, c["base"].points, c["base"].elements, x)
+    u2 = S.recover(again, c["base"].points, c["base"].elements, x)
+    assert again.recovery is None and np.array_equal(u1, u2)
     k1 = S.cache_key(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 1e5)
     assert k1 != S.cache_key(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 2e5)
     moved = c["base"].points.copy(); moved[0, 2] += 1e-7

@@ -20,6 +20,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "mesh": ("meshes.cli", "build the resonator mesh of a case file and write it (VTU + PNG)"),
     "modes": ("fem.modes_cli", "natural modes, the n = 2 pair and its Bryan factor"),
     "harmonic": ("fem.harmonic_cli", "harmonic response: admittance, transfer functions, k_eff"),
+    "feedback": ("fem.feedback_cli", "displacement/velocity feedback between nets: electrical spring and damper"),
     "reduce": ("fem.reduce_cli", "two-mode reduced model of the resonator and its export"),
     "control": ("fem.control.cli", "averaged control analysis (PLL, AGC, damping loop, FTR)"),
     "flugge": ("validation.flugge_cli", "exact Flügge solution of a thin cylinder with elastic ends"),

@@ -65,7 +65,7 @@ class FeedbackStudy:
 
 
 def _loop_vectors(model, sense: str, drive: str, others: str):
-    """(K_O, θ_s, θ_d, c_s, conditions) of the open-loop model: sense open, drive shorted."""
+    """(K_O, θ_s, θ_d, c_s) of the open-loop model: sense open, drive shorted."""
     from fem.harmonic import stiffness_with_conditions
     names = list(model.net_names)
     for role, net in (("sense", sense), ("drive", drive)):
@@ -85,7 +85,7 @@ def _loop_vectors(model, sense: str, drive: str, others: str):
     cond[drive] = "shorted"
     K_O = stiffness_with_conditions(model, cond)
     # with other open nets the sense voltage also sees them; C is diagonal between nets here
-    return K_O, np.asarray(model.theta[:, i], float), np.asarray(model.theta[:, j], float), float(C[i, i]), cond
+    return K_O, np.asarray(model.theta[:, i], float), np.asarray(model.theta[:, j], float), float(C[i, i])
 
 
 def _ritz_basis(M, K_O, extra: np.ndarray, n_modes: int, target_hz: float | None):
@@ -99,8 +99,9 @@ def _ritz_basis(M, K_O, extra: np.ndarray, n_modes: int, target_hz: float | None
         sigma = (2 * np.pi * target_hz) ** 2
     factor = SparseFactor((K_O - sigma * M).tocsr())
     ms = solve_modes(M, K_O, n_modes=n_modes, sigma=sigma, factor=factor)
-    static = SparseFactor(K_O).solve(extra) if sigma != 0 else factor.solve(extra)
-    B = np.column_stack([ms.shapes, static])
+    # (K_O − σM)⁻¹ extra: with the factor of the modes (σ is tiny or the band's centre) it spans
+    # the static correction as well as K_O⁻¹ extra would, without a second factorization
+    B = np.column_stack([ms.shapes, factor.solve(extra)])
     # Rayleigh-Ritz on span(B): the projected pencil's eigenvectors are M-orthonormal
     Kb, Mb = B.T @ (K_O @ B), B.T @ (M @ B)
     Kb, Mb = 0.5 * (Kb + Kb.T), 0.5 * (Mb + Mb.T)
@@ -113,7 +114,8 @@ def closed_loop(model, sense: str, drive: str, displacement_gains=(0.0,), veloci
                 target_hz: float | None = None, track: str = "pair", n: int = 2) -> FeedbackStudy:
     """Closed-loop modes for every (g_d, g_v) of the two gain lists (zipped; a scalar list is
     broadcast). ``track="pair"``: the member of the (n, 1) pair that couples the two nets."""
-    from fem.modes import ModeGeometry, classify_modes
+    from fem.harmonic import coupled_modes, mode_geometry
+    from fem.modes import classify_modes
     gd = np.atleast_1d(np.asarray(displacement_gains, float))
     gv = np.atleast_1d(np.asarray(velocity_gains, float))
     if gd.size == 1 and gv.size > 1:
@@ -127,11 +129,10 @@ def closed_loop(model, sense: str, drive: str, displacement_gains=(0.0,), veloci
     Q = quality_factor if quality_factor is not None else (model.meta.get("quality_factor") or 2400.0)
     if not Q > 0:
         raise GyrofemInputError(f"feedback: quality factor must be > 0, got {Q}")
-    K_O, th_s, th_d, c_s, _ = _loop_vectors(model, sense, drive, others)
+    K_O, th_s, th_d, c_s = _loop_vectors(model, sense, drive, others)
     M = model.M
     Phi, lam0, ms = _ritz_basis(M, K_O, np.column_stack([th_d, th_s]), n_modes, target_hz)
-    geometry = ModeGeometry(points=model.dof_info["shell_points"], translation=model.dof_info["shell_translation"])
-    classes = classify_modes(ms.shapes, geometry)
+    classes = classify_modes(ms.shapes, mode_geometry(model))
     # the tracked open-loop mode: the (n, 1) pair member (or any mode) coupling sense and drive most
     cs, cd = th_s @ ms.shapes, th_d @ ms.shapes
     score = np.abs(cs * cd)
@@ -156,7 +157,6 @@ def closed_loop(model, sense: str, drive: str, displacement_gains=(0.0,), veloci
     band = 0.01 * w0
     pts = []
     # drive net open instead (the seed's check of g_d = −1): condense it too
-    from fem.harmonic import coupled_modes
     cond_open = {nm: others for nm in model.net_names}
     cond_open[sense] = "open"; cond_open[drive] = "open"
     ms_open, _ = coupled_modes(model, cond_open, n_modes=n_modes, target_hz=target_hz)
@@ -192,7 +192,7 @@ def exact_displacement_feedback(model, sense: str, drive: str, gain: float, targ
     import scipy.sparse.linalg as spla
 
     from fem.harmonic import SparseFactor
-    K_O, th_s, th_d, c_s, _ = _loop_vectors(model, sense, drive, others)
+    K_O, th_s, th_d, c_s = _loop_vectors(model, sense, drive, others)
     u = sp.csr_matrix(th_d[:, None]); w = sp.csr_matrix(th_s[:, None])
     Kc = (K_O + (gain / c_s) * (u @ w.T)).tocsr()
     sigma = (2 * np.pi * target_hz) ** 2

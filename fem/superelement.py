@@ -114,13 +114,18 @@ def rotation_permutation(points: np.ndarray, elements: np.ndarray, order: int, t
     return P.astype(np.int64)
 
 
+def _axis_tol(points: np.ndarray) -> float:
+    """Distance below which a node counts as on the axis / as coincident [m]."""
+    return 1e-9 * max(1.0, float(np.ptp(points, axis=0).max())) + 1e-12
+
+
 def symmetry_order(points: np.ndarray, elements: np.ndarray, candidates=None, tol: float | None = None):
     """Largest N (among ``candidates``, default 2 … 96) for which the mesh is N-fold symmetric about
     z; returns (N, P) or (1, None)."""
     points = np.asarray(points, float)
     elements = np.asarray(elements, np.int64)
     if tol is None:
-        tol = 1e-9 * max(1.0, float(np.ptp(points, axis=0).max())) + 1e-12
+        tol = _axis_tol(points)
     r = np.hypot(points[:, 0], points[:, 1])
     n_off = int(np.sum(r > tol))
     cands = sorted(candidates if candidates is not None else range(2, 97), reverse=True)
@@ -429,8 +434,7 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
         se = Superelement(iface, Kh, Mh, Gh, np.sqrt(np.maximum(lam, 0)) / (2 * math.pi), harm,
                           float(cutoff_hz), 1, {"generation_s": time.perf_counter() - t0, "blocks": 1})
         return se
-    tol = 1e-9 * max(1.0, float(np.ptp(points, axis=0).max())) + 1e-12
-    on_axis = np.hypot(points[:, 0], points[:, 1]) <= tol
+    on_axis = np.hypot(points[:, 0], points[:, 1]) <= _axis_tol(points)
     timings = {"assembly_and_symmetry": time.perf_counter() - t0}
     basis = cyclic_basis(n_nodes, P, N, on_axis)
     V = basis.V
@@ -501,8 +505,7 @@ def recover(se: Superelement, points, elements, coords: np.ndarray) -> np.ndarra
     N, P = symmetry_order(points, elements)
     if N != se.symmetry_order:
         return None
-    tol = 1e-9 * max(1.0, float(np.ptp(points, axis=0).max())) + 1e-12
-    basis = cyclic_basis(len(points), P, N, np.hypot(points[:, 0], points[:, 1]) <= tol)
+    basis = cyclic_basis(len(points), P, N, np.hypot(points[:, 0], points[:, 1]) <= _axis_tol(points))
     coords = np.asarray(coords, float)
     coords = coords[:, None] if coords.ndim == 1 else coords
     nb = se.n_interface_dofs

@@ -1410,6 +1410,13 @@ def embedded_case_text(name: str = DEFAULT_CASE) -> str:
     return resources.files("gyrofem.cases").joinpath(name).read_text(encoding="utf-8")
 
 
+def embedded_case(name: str = DEFAULT_CASE) -> Case:
+    """The validated :class:`Case` of a case file shipped in the package (default: the reference
+    device, ``cases/reference_vcg.toml``); its source reads ``<embedded NAME>``. The one way the
+    API, the main job and every subcommand get the default case."""
+    return load_case_text(embedded_case_text(name), f"<embedded {name}>")
+
+
 def embedded_case_path(name: str = DEFAULT_CASE) -> str:
     """Path of a case file shipped in the package (``cases/`` installed as ``gyrofem.cases``), so
     defaults work from an installed package too, not only from a source checkout."""

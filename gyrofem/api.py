@@ -46,12 +46,8 @@ def load_case(path=None):
     ``None``: the embedded reference device (``cases/reference_vcg.toml`` shipped in the
     package). Raises :class:`~gyrofem.fem.errors.GyrofemInputError` (one line naming file, line and
     key) for a bad file."""
-    from gyrofem.fem.case import load_case as _load, load_case_text
-    if path is None:
-        from gyrofem.fem.case import embedded_case_text
-        from gyrofem.fem.case import DEFAULT_CASE
-        return load_case_text(embedded_case_text(), f"<embedded {DEFAULT_CASE}>")
-    return _load(path)
+    from gyrofem.fem.case import embedded_case, load_case as _load
+    return embedded_case() if path is None else _load(path)
 
 
 def load_case_text(text: str, source: str = "<text>"):
@@ -96,8 +92,7 @@ def build(case) -> Device:
 def provenance(dev: Device) -> dict:
     """Provenance of results computed on ``dev``: case text hash and path, code version, units,
     DOFs, mesh sizes and how the base entered (see :mod:`gyrofem.fem.provenance`)."""
-    from gyrofem.fem.provenance import model_provenance, provenance as _provenance
-    from gyrofem.fem.provenance import mesh_sizes
+    from gyrofem.fem.provenance import mesh_sizes, model_provenance, provenance as _provenance
     return _provenance(case_text=dev.case.text or None, case_path=dev.case.source, dofs=dev.dofs,
                        mesh=mesh_sizes(dev.mesh), **model_provenance(dev.model))
 
@@ -166,8 +161,7 @@ def reduce(dev: Device, *, sense: str = "voltage", target_hz: float | None = Non
     """The two-mode reduced model (generic gyro, eq. 5.1 of Loveday's dissertation) of ``dev``'s
     n = 2 pair, with electrode gains, residual modes and provenance. ``sense``: "voltage" (open
     sense nets, gains in V/m) or "charge" (sense nets held at 0 V by a charge amplifier, C/m)."""
-    from gyrofem.fem.reduction.two_mode import two_mode
-    from gyrofem.fem.reduction.two_mode import sense_conditions
+    from gyrofem.fem.reduction.two_mode import sense_conditions, two_mode
     from gyrofem.fem.damping import damping_spec
     return two_mode(dev.model, sense_conditions(dev.model, sense), target_hz=target_hz, damping=damping_spec(dev.case),
                     nev=nev, static_correction=static_correction, residual_modes=residual_modes,

@@ -24,12 +24,10 @@ import json
 
 def _load(case_path):
     """A Case from a path, a Case (returned as it is) or None (the embedded default case)."""
-    from gyrofem.fem.case import DEFAULT_CASE, Case, embedded_case_text, load_case, load_case_text
+    from gyrofem.fem.case import Case, embedded_case, load_case
     if isinstance(case_path, Case):
         return case_path
-    if case_path is None:
-        return load_case_text(embedded_case_text(), f"<embedded {DEFAULT_CASE}>")
-    return load_case(case_path)
+    return embedded_case() if case_path is None else load_case(case_path)
 
 
 def _control_summary(reduced) -> dict:
@@ -63,8 +61,6 @@ def run_case(case_path=None, output=None, points: int = 400, *, force: bool = Fa
     import shutil
     import tempfile
     from pathlib import Path
-
-    import numpy as np
 
     from gyrofem import meshes
     from gyrofem.fem.reduction import export

@@ -91,9 +91,8 @@ def plot(study, path: str) -> None:
 def run(args: argparse.Namespace) -> int:
     from gyrofem import meshes
     from gyrofem.fem.assembly.assemble import assemble
-    from gyrofem.fem.case import load_case
+    from gyrofem.fem.case import embedded_case, load_case
     from gyrofem.fem.solvers.feedback import closed_loop
-    from gyrofem.fem.case import embedded_case_path
     from gyrofem.fem.progress import stage
     from gyrofem.fem.provenance import model_provenance, provenance
 
@@ -111,8 +110,7 @@ def run(args: argparse.Namespace) -> int:
     if args.quality_factor is not None and not args.quality_factor > 0:
         raise GyrofemInputError(f"--quality-factor must be > 0, got {args.quality_factor}")
     preflight.output_file(args.plot, "--plot")
-    path = args.case or embedded_case_path()
-    case = load_case(path)
+    case = load_case(args.case) if args.case else embedded_case()
     names = [n.name for n in case.nets]
     for option, given, role in (("--sense", args.sense, "primary_sense"), ("--drive", args.drive, "primary_drive")):
         if given is not None and given not in names:
@@ -136,8 +134,7 @@ def run(args: argparse.Namespace) -> int:
                             n_modes=args.modes)
     if args.plot:
         plot(study, args.plot)
-    with open(path, encoding="utf-8") as fh:
-        prov = provenance(case_text=fh.read(), case_path=path, dofs=int(model.ndof), **model_provenance(model))
+    prov = provenance(case_text=case.text, case_path=case.source, dofs=int(model.ndof), **model_provenance(model))
     out = {"case": case.name, "sense": sense, "drive": drive, "others": args.others,
            "open_loop_hz": study.open_loop_hz, "quality_factor": study.quality_factor,
            "slope_hz_per_unit_displacement_gain": study.slope_hz_per_gain,

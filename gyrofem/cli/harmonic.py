@@ -44,12 +44,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gyrofem.fem.case import embedded_case_path
     import numpy as np
 
     from gyrofem import meshes
     from gyrofem.fem.assembly.assemble import assemble
-    from gyrofem.fem.case import load_case
+    from gyrofem.fem.case import embedded_case, load_case
     from gyrofem.fem.errors import GyrofemInputError
     from gyrofem.fem.solvers.harmonic import StructuralDamping, analyse_sweep
     from gyrofem.fem.progress import stage
@@ -70,8 +69,7 @@ def run(args: argparse.Namespace) -> int:
     from gyrofem.fem import preflight
     preflight.output_file(args.plot, "--plot")
     out_dir = None if args.output is None else preflight.output_folder(args.output, "-o/--output", args.force)
-    path = args.case or embedded_case_path()
-    case = load_case(path)
+    case = load_case(args.case) if args.case else embedded_case()
     preflight.check_wiring(case, ("harmonic",))
     names = [f"ceramic_{c.index}" for c in case.ceramics] if args.electrode_level else [n.name for n in case.nets]
     if args.net is not None and args.net not in names:
@@ -94,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     result = analyse_sweep(model, net, others=args.others, frequencies_hz=band, points=args.points,
                            damping=damping, method=args.method, n_modes=args.modes, voltage=args.voltage)
     result["timing_s"] = {"total": time.perf_counter() - t0, **result.get("timing_s", {})}
-    result["provenance"] = {k: v for k, v in provenance(case_text=case.text or None, case_path=str(path),
+    result["provenance"] = {k: v for k, v in provenance(case_text=case.text or None, case_path=case.source,
                                                         dofs=int(model.ndof)).items() if k != "case_text"}
     if args.plot:
         from gyrofem.fem.plots.admittance import plot_sweep

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
 
     from gyrofem import meshes
     from gyrofem.fem.assembly.assemble import assemble
-    from gyrofem.fem.case import default_case, load_case
+    from gyrofem.fem.case import embedded_case, load_case
     from gyrofem.fem.solvers.modes import mode_table
     from gyrofem.fem.progress import stage
     from gyrofem.fem.provenance import model_provenance, provenance
@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     preflight.output_file(args.plot, "--plot")
     case_text = None
     if args.case is None:
-        case = default_case()
+        case = embedded_case()
     else:
         case = load_case(args.case)
         case_text = case.text

@@ -41,13 +41,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def build(case_path, max_dofs=None, analyses=("reduce",)):
     """(case, mesh, model) for a case file (None: the embedded default case); the case is checked
     against ``analyses`` and the DOF limit before meshing (fem.preflight)."""
-    from gyrofem.fem.case import default_case, load_case
+    from gyrofem.fem.case import embedded_case, load_case
     from gyrofem.fem.progress import stage
     from gyrofem import meshes
     from gyrofem.fem.assembly.assemble import assemble
 
     from gyrofem.fem import preflight
-    case = default_case() if case_path is None else load_case(case_path)
+    case = embedded_case() if case_path is None else load_case(case_path)
     preflight.check_wiring(case, analyses)
     preflight.check_size(case, max_dofs)
     with stage("meshing"):

@@ -93,7 +93,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _one(problem, args) -> dict:
-    from gyrofem.fem.errors import GyrofemInputError
     from gyrofem.fem.elements.shell import ShellMaterial
     from gyrofem.validation.shell_cylinder import compare_with_flugge
 

@@ -1,8 +1,9 @@
 """Calibration to measurements (gyrofem.studies.calibrate, gyrofem.studies.measured).
 
-Reference: synthetic measurements made by the model of a known "truth" case (its point mass on
-its own mesh node; the calibration model has no node there and uses the lip interpolation), with
-0.1 % noise: the fit must recover the truth within 1 % (mass 2 %, angle 0.5°) and within three
+Reference: synthetic measurements made by the model of a known "truth" case (its FE model
+rebuilt with the truth's dimensions and materials; its point mass applied through the lip-edge
+interpolation on that model's lattice, as the fit applies it — a mass meshed on a node of its own
+moves the lattice, see test_a_meshed_mass_moves_the_solid_base_lattice), with 0.1 % noise: the fit must recover the truth within 1 % (mass 2 %, angle 0.5°) and within three
 standard errors. Coarsest base-disk mesh (16 × 4 around/along, base 1 × 1, solid base): the FE
 solves dominate (≈ 15 of them, a few seconds each)."""
 from __future__ import annotations
@@ -41,10 +42,6 @@ def _template(damping=True):
     return load_measurements_text(TEMPLATE + extra, "template")
 
 
-@pytest.mark.xfail(strict=True, reason="after the shell-foot-tie merge the fitted equivalent mass is 8.8 % off (0.17 % before), probably because a point mass now splits only the wall element "
-                   "that holds it, so the synthetic truth (a 0.7 mg mass at 33 deg) is meshed differently from the "
-                   "nominal case the fit runs on (not verified). "
-                   "The fit must model the truth's mesh, or the truth be made on the nominal mesh: left open")
 def test_synthetic_calibration_recovers_the_truth():
     from gyrofem.fem.case import load_case_text
     from gyrofem.studies.calibrate import calibrate, synthetic
@@ -66,6 +63,24 @@ def test_synthetic_calibration_recovers_the_truth():
     c = load_case_text(cal.calibrated_text, "calibrated.toml")
     assert c.base.stem_radius == pytest.approx(4.5e-3 * v[0], rel=1e-12)
     assert c.imperfections.point_masses[-1].mass == pytest.approx(v[3] * 1e-6, rel=1e-12)
+
+
+def test_a_meshed_mass_moves_the_solid_base_lattice():
+    """Why the synthetic truth interpolates its mass: on a solid base a point mass on a node of its
+    own makes the wall be meshed afresh (the 3:1 base transition needs the foot's elements in threes
+    of similar width), so a massless marker at 33° alone changes the lattice and splits the ideal
+    device's pair by a discretization artefact of the order of the 0.7 mg mass's effect, which no
+    calibration parameter represents. Independent expectation: the nominal device is cyclically
+    symmetric (split < 1 mHz); the marker carries no mass, so any split it causes is the mesh's."""
+    from gyrofem.fem.case import load_case_text
+    from gyrofem.studies.pair2 import solve_case
+    ref = _ref()
+    m0, _, _, _, s0 = solve_case(load_case_text(ref, "nominal.toml"))
+    m1, _, _, _, s1 = solve_case(load_case_text(ref + "\n[[imperfections.point_masses]]\nmass = 0.0\ntheta_deg = 33.0\n",
+                                                "marker.toml"))
+    assert s0.split_hz < 1e-3
+    assert m1.meta["n_theta_elements"] != m0.meta["n_theta_elements"]
+    assert s1.split_hz > 0.05          # measured 0.31 Hz (coarsest mesh, 36 vs 48 elements around)
 
 
 def test_e_and_rho_from_frequencies_alone_warn():

@@ -40,6 +40,7 @@ import tomllib
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import scipy.sparse as sp
 
 from gyrofem.fem.errors import GyrofemInputError
 from gyrofem.fem.progress import log
@@ -168,7 +169,7 @@ class _FE:
 class Forward:
     """Predicted measured quantities for parameter values (see the module docstring)."""
 
-    def __init__(self, case, meas, parameters, n_modes: int = 12):
+    def __init__(self, case, meas, parameters, n_modes: int = 12, fixed_masses=()):
         from gyrofem.studies.measured import check_nets
         for p in parameters:
             if p not in PARAMETERS:
@@ -176,6 +177,8 @@ class Forward:
         if "damping" in parameters and "quality_factor" in parameters:
             raise GyrofemInputError("calibrate: fit either damping (tau_1, tau_2, axis) or quality_factor, not both")
         self.case, self.meas, self.parameters, self.n_modes = case, meas, list(parameters), n_modes
+        # lip point masses (mass [kg], θ [rad]) held fixed and applied like the fitted one
+        self.fixed_masses = tuple((float(m), float(t)) for m, t in fixed_masses)
         self._cache: dict = {}
         self.evaluations = 0
         self.fe_solves = 0
@@ -231,11 +234,14 @@ class Forward:
         fe = self.fe(u["fe"])
         model, ms, pair = fe.model, fe.modes, fe.pair
         geo = _geometry(model)
-        m, th = u["mass"] if u["mass"] is not None else (0.0, 0.0)
-        B = lip_point_map(fe.mesh, model, th)
-        Bd = np.asarray(B.todense())
-        mod_m = replace(model, M=(model.M + m * (B.T @ B)).tocsr()) if m else model
-        ritz = ritz_model(mod_m, modes=ms, extra=Bd.T)
+        lumped = ([u["mass"]] if u["mass"] is not None else []) + list(self.fixed_masses)
+        maps = [lip_point_map(fe.mesh, model, th) for _, th in lumped]
+        if lumped:
+            mod_m = replace(model, M=(model.M + sum(m * (B.T @ B) for (m, _), B in zip(lumped, maps))).tocsr())
+            extra = np.asarray(sp.vstack(maps).todense()).T
+        else:
+            mod_m, extra = model, np.asarray(lip_point_map(fe.mesh, model, 0.0).todense()).T
+        ritz = ritz_model(mod_m, modes=ms, extra=extra)
         lam, X = _eigh(ritz.K, ritz.M)
         # the pair: the two Ritz modes with most weight in the mass-free pair
         P0 = ritz.basis.T @ (mod_m.M @ ms.shapes[:, list(pair.indices)])      # (m, 2) coordinates of the pair
@@ -259,7 +265,7 @@ class Forward:
             elif k == "pair_angle":
                 out.append(float(np.degrees(np.arctan2(P[1], P[0]) / 4.0) % 90.0))
             elif k == "mode":
-                out.append(self._mode(fe, q.spec["n"], q.spec["m"], m, B))
+                out.append(self._mode(fe, q.spec["n"], q.spec["m"], [m for m, _ in lumped], maps))
             elif k == "tau_1":
                 out.append(damping["tau"][0])
             elif k == "tau_2":
@@ -313,7 +319,7 @@ class Forward:
             Q = d.quality_factor or 2400.0
         return {"tau": (t1, t2, ax % 90.0 if t1 is not None else ax), "Q": float(Q)}
 
-    def _mode(self, fe, n, m, mass, B) -> float:
+    def _mode(self, fe, n, m, masses, maps) -> float:
         idx = [i for i, c in enumerate(fe.modes.classes) if c.n == n and c.m == m]
         if not idx:
             found = sorted({(c.n, c.m) for c in fe.modes.classes})
@@ -321,9 +327,11 @@ class Forward:
                                     f"lowest modes {found}")
         idx = idx[:2] if n > 0 else idx[:1]
         f = fe.modes.frequencies_hz[idx]
-        if mass:
+        d = np.zeros(len(idx))
+        for mass, B in zip(masses, maps):
             t = B @ fe.modes.shapes[:, idx]                 # (3, k)
-            f = f * np.sqrt(1.0 - mass * np.sum(t * t, axis=0))     # δ(ω²)/ω² = −m|u_k|² (first order)
+            d += mass * np.sum(t * t, axis=0)
+        f = f * np.sqrt(1.0 - d)                            # δ(ω²)/ω² = −Σ m|u_k(X)|² (first order)
         return float(np.mean(f))
 
 
@@ -471,12 +479,33 @@ def _reference(case, name) -> float:
     return 1.0
 
 
-def synthetic(truth_case, template, noise: float = 1e-3, seed: int = 1, n_modes: int = 12):
-    """Measurements made by the model of ``truth_case`` (its point masses in its own mesh) for the
-    quantities of ``template`` (kinds and specs; values ignored), each with relative noise ``noise``
-    (σ = noise·|value|, a seeded normal draw added)."""
+def synthetic(truth_case, template, noise: float = 1e-3, seed: int = 1, n_modes: int = 12, masses: str = "interpolated"):
+    """Measurements made by the model of ``truth_case`` for the quantities of ``template`` (kinds
+    and specs; values ignored), each with relative noise ``noise`` (σ = noise·|value|, a seeded
+    normal draw added).
+
+    ``masses = "interpolated"`` (default): the truth's point masses on the lip mid-surface are
+    taken off its mesh and applied as M + Σ m BᵀB through the lip-edge interpolation — the model
+    that :class:`Forward` fits —, so the truth is meshed on the lattice of the case without them,
+    the nominal case's lattice at equal dimensions. ``"meshed"``: each mass on a mesh node of its
+    own. A meshed mass moves the lattice: on a solid base the wall is meshed afresh (on the
+    coarsest test mesh 36 elements around instead of 48: a 0.31 Hz mesh-induced split with no mass,
+    and a 0.7 mg mass's split-vector change 5.2 Hz against 4.0 Hz interpolated on 48 elements),
+    a discretization jump that no parameter of the fit represents. Other point masses (on the wall,
+    or not at mid-surface) stay in the mesh."""
     from gyrofem.studies.measured import Measurements, Quantity
-    fwd = Forward(truth_case, template, [], n_modes)
+    if masses not in ("interpolated", "meshed"):
+        raise GyrofemInputError(f"synthetic: masses must be 'interpolated' or 'meshed', got {masses!r}")
+    fixed = []
+    if masses == "interpolated" and truth_case.imperfections.point_masses:
+        keep = []
+        for pm in truth_case.imperfections.point_masses:
+            if pm.location == "lip" and pm.surface == "mid":
+                fixed.append((pm.mass, pm.theta))
+            else:
+                keep.append(pm)
+        truth_case = replace(truth_case, imperfections=replace(truth_case.imperfections, point_masses=tuple(keep)))
+    fwd = Forward(truth_case, template, [], n_modes, fixed_masses=fixed)
     pred = fwd.predict(np.zeros(0))
     rng = np.random.default_rng(seed)
     qs = []

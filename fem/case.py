@@ -144,6 +144,10 @@ class PointMassSpec:
     z: float                    # [m]
     location: str               # "lip" | "wall"
     surface: str = "outer"      # "outer" | "mid" | "inner"
+    #: how a negative mass is modelled: "point" (a negative point mass, M indefinite beyond
+    #: ≈ 0.1 mg per lip node) or "elements" (the mass taken from the shell elements at the
+    #: site, M stays definite: fem.assembly.removal)
+    removal: str = "point"
 
     @property
     def zeta(self) -> float:
@@ -871,7 +875,7 @@ def _wall_mass(cyl: Cylinder, overrides: dict) -> float:
 def _read_imperfections(root: _Table, cyl: Cylinder, overrides: dict | None = None) -> Imperfections:
     tab = root.table("imperfections", ("point_masses", "thickness_harmonics", "ovality"))
     masses = []
-    for t in tab.tables("point_masses", ("mass", "theta_deg", "z", "location", "surface")):
+    for t in tab.tables("point_masses", ("mass", "theta_deg", "z", "location", "surface", "removal")):
         if not t.has("mass"):
             t.fail(None, "missing key 'mass' [kg]")
         # mass = 0 marks a trim site (its grid line stays, so a trimmed case meshes as it was
@@ -894,7 +898,13 @@ def _read_imperfections(root: _Table, cyl: Cylinder, overrides: dict | None = No
             if not 0.0 <= z <= cyl.length:
                 t.fail("z", f"point mass off the surface: z = {z:g} m outside the wall [0, {cyl.length:g}] m")
         surface = t.string("surface", "mid" if location == "lip" else "outer", choices=("outer", "mid", "inner"))
-        masses.append(PointMassSpec(mass, theta, z, location, surface))
+        # removal = "elements": the (negative) mass is taken from the shell elements at the site
+        # (fem.assembly.removal: M stays positive definite up to the elements' own mass)
+        removal = t.string("removal", "point", choices=("point", "elements"))
+        if removal == "elements" and mass > 0.0:
+            t.fail("removal", f"removal = \"elements\" takes material away: mass must be ≤ 0 (minus the removed "
+                              f"mass), got {mass:g} kg")
+        masses.append(PointMassSpec(mass, theta, z, location, surface, removal))
     harmonics = []
     for t in tab.tables("thickness_harmonics", ("order", "amplitude", "phase_deg")):
         if not t.has("order") or not t.has("amplitude"):

@@ -101,7 +101,8 @@ def write_mesh(mesh: ResonatorMesh, path, provenance: dict | None = None) -> tup
         "foot_ties": [{"name": t.name, "solid_part": t.solid_part, "ring_nodes": t.ring_nodes,
                        "line_theta": t.line_theta, "line_thickness": t.line_thickness, "faces": t.faces,
                        "shell_nodes": t.shell_nodes} for t in mesh.foot_ties],
-        "point_masses": [{"mass": p.mass, "shell_node": p.shell_node, "zeta": p.zeta} for p in mesh.point_masses],
+        "point_masses": [{"mass": p.mass, "shell_node": p.shell_node, "zeta": p.zeta, "removal": p.removal}
+                         for p in mesh.point_masses],
         "meta": mesh.meta,
         "provenance": provenance or {},
     }
@@ -151,7 +152,8 @@ def read_mesh(path) -> ResonatorMesh:
                                 node_sets={k2: np.asarray(v, dtype=np.int64) for k2, v in info["node_sets"].items()}))
     ties = tuple(TieSet(t["name"], t["solid_part"], np.asarray(t["solid_nodes"]), np.asarray(t["shell_nodes"]),
                         np.asarray(t["zeta"], dtype=float)) for t in side["ties"])
-    masses = tuple(PointMass(p["mass"], p["shell_node"], p["zeta"]) for p in side["point_masses"])
+    masses = tuple(PointMass(p["mass"], p["shell_node"], p["zeta"], p.get("removal", "point"))
+                   for p in side["point_masses"])
     foot_ties = tuple(FootTie(t["name"], t["solid_part"], np.asarray(t["ring_nodes"], dtype=np.int64).reshape(-1, 3),
                               np.asarray(t["line_theta"], dtype=float), np.asarray(t["line_thickness"], dtype=float),
                               np.asarray(t["faces"], dtype=np.int64).reshape(-1, 9),

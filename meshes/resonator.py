@@ -29,7 +29,7 @@ def _point_masses(case: Case, shell) -> tuple:
         if dth[node] > 1e-9 or abs(mid[node, 2] - pm.z) > 1e-9:
             raise GyrofemInputError(f"imperfections.point_masses[{i}]: no wall node at θ = {np.degrees(pm.theta):g}°, "
                                     f"z = {pm.z:g} m (mesher bug or a mass inside a ceramic's patch that could not be placed)")
-        out.append(PointMass(mass=pm.mass, shell_node=node, zeta=pm.zeta))
+        out.append(PointMass(mass=pm.mass, shell_node=node, zeta=pm.zeta, removal=getattr(pm, "removal", "point")))
     return tuple(out)
 
 

@@ -107,6 +107,7 @@ class PointMass:
     mass: float                     # [kg]
     shell_node: int                 # node it sits on
     zeta: float = 1.0               # thickness coordinate (+1 outer surface)
+    removal: str = "point"          # negative mass: "point" mass, or taken from the "elements" at the node
 
 
 @dataclass(frozen=True)

@@ -63,7 +63,7 @@ def test_balance_nulls_the_split_within_three_resolves(label, extra):
 
 def test_removal_nulls_a_small_split():
     """Negative point masses, within their model's limit (½ m_pd per site): 0.1 mg at 15° (≈ 0.85 Hz)."""
-    res = _balanced(coarse(extra=MASS_15.replace("1.0e-6", "1.0e-7")), removal=True)
+    res = _balanced(coarse(extra=MASS_15.replace("1.0e-6", "1.0e-7")), removal="point")
     pd = np.array(res.settings["indefinite_mass_threshold_per_site_kg"])
     assert np.all(-res.masses_kg <= 0.5 * pd + 1e-15)
 
@@ -73,7 +73,7 @@ def test_removal_beyond_its_model_is_refused():
     from gyrofem.fem.errors import GyrofemInputError
     from gyrofem.studies.balance import balance
     with pytest.raises(GyrofemInputError) as exc:
-        balance(coarse(extra=MASS_15), resolution=0.0, removal=True)
+        balance(coarse(extra=MASS_15), resolution=0.0, removal="point")
     assert "\n" not in str(exc.value) and "indefinite" in str(exc.value)
 
 
@@ -83,7 +83,7 @@ def _balanced(case, removal):
     assert res.converged and len(res.iterations) - 1 <= 3
     assert (np.all(res.masses_kg <= 0) if removal else np.all(res.masses_kg >= 0))
     fresh = verify(res.trimmed_text, "trimmed.toml",
-                   target_hz=float(np.mean(res.before["frequencies_hz"])) if removal else None)
+                   target_hz=float(np.mean(res.before["frequencies_hz"])) if removal == "point" else None)
     assert fresh["split_hz"] < 1e-3 < res.before["split_hz"]
     assert fresh["split_hz"] == pytest.approx(res.iterations[-1]["split_hz"], rel=1e-6, abs=1e-9)
     return res

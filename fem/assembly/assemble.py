@@ -219,9 +219,17 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False, foot_rigid_
         sh = assemble_shell(shell_mesh, ShellMaterial(steel.youngs_modulus, steel.poisson_ratio, steel.density))
     n_shell = sh.ndof
     Ks, Ms, Gs = sh.K, sh.M, sh.G
-    if resonator_mesh.point_masses:
-        Mp, Gp = point_mass_matrices(shell_mesh, resonator_mesh.point_masses)
+    lumped = [p for p in resonator_mesh.point_masses if getattr(p, "removal", "point") != "elements"]
+    removed = [(i, -p.mass, p.shell_node) for i, p in enumerate(resonator_mesh.point_masses)
+               if getattr(p, "removal", "point") == "elements" and p.mass != 0.0]
+    if lumped:
+        Mp, Gp = point_mass_matrices(shell_mesh, lumped)
         Ms, Gs = Ms + Mp, Gs + Gp
+    if removed:         # material taken from the elements at each site (fem.assembly.removal)
+        from gyrofem.fem.assembly.removal import removal_matrices
+        dM, dG, _ = removal_matrices(shell_mesh, ShellMaterial(steel.youngs_modulus, steel.poisson_ratio, steel.density),
+                                     removed, where=f"{case.source}: imperfections.point_masses")
+        Ms, Gs = Ms + dM, Gs + dG
     for end, edge in (("base", "base_edge"), ("lip", "lip_edge")):
         sup = getattr(case.supports, end)
         if sup.kind == "springs":

@@ -6,6 +6,7 @@ Examples::
 
     gyrofem balance cases/point_mass.toml -o out/trim                      # 16 lip sites, 0.01 mg
     gyrofem balance case.toml -o out/trim --removal --resolution-mg 0.001 --harmonics 1,3
+    gyrofem balance case.toml -o out/trim --removal point              # negative point masses (small splits)
     gyrofem balance case.toml -o out/trim --site-angles 0,30,60,90,120,150 --goal align
     gyrofem balance case.toml -o out/trim --measured meas.toml             # measured split + angle
     gyrofem balance cases/reference_vcg_16plates.toml -o out/springs --electrical
@@ -32,7 +33,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--site-angles", default=None, help="explicit lip site angles [deg], comma-separated")
     parser.add_argument("--resolution-mg", type=float, default=0.01, help="mass resolution [mg] (0: continuous)")
     parser.add_argument("--limit-mg", type=float, default=5.0, help="largest mass per site [mg] (default 5)")
-    parser.add_argument("--removal", action="store_true", help="remove mass (negative point masses) instead of adding")
+    parser.add_argument("--removal", nargs="?", const="elements", default=None, choices=("elements", "point"),
+                        help="remove mass instead of adding: 'elements' (default: material taken from the shell "
+                             "elements at each site, the mass matrix stays definite) or 'point' (negative point "
+                             "masses, ≈ 0.1 mg per site at most)")
     parser.add_argument("--goal", default="null", choices=("null", "align"),
                         help="null the split (default) or only align the axes with the electrodes")
     parser.add_argument("--harmonics", default="", help="also null these harmonics of the mass distribution: '1', '3' or '1,3'")
@@ -40,6 +44,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-resolves", type=int, default=3, help="FE re-solves at most (default 3)")
     parser.add_argument("--electrical", action="store_true", help="electronic balancing by feedback gains instead")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+_REMOVAL_MODELS = {
+    "point": "negative point mass: kinetic energy only, the removed material's stiffness neglected (small removals)",
+    "elements": "material taken uniformly from the shell elements at each site (M_F scaled by 1 - r/m_F, M stays "
+                "positive definite for r < m_F; the removed material's stiffness neglected): fem.assembly.removal",
+}
 
 
 def _harmonics(text: str) -> tuple:
@@ -109,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     with Staging(out) as tmp:
         (tmp / "trimmed.toml").write_text(result.trimmed_text + "\n", encoding="utf-8")
         check = bal.verify((tmp / "trimmed.toml").read_text(encoding="utf-8"), str(out / "trimmed.toml"),
-                           target_hz=float(np.mean(result.before["frequencies_hz"])) if args.removal else None)
+                           target_hz=float(np.mean(result.before["frequencies_hz"])) if args.removal == "point" else None)
         if measured is not None:        # the fresh model solve + the measured offset = the device predicted
             check["device_split_hz_predicted"] = result.iterations[-1].get("device_split_hz")
         doc = {"case": case.name, "settings": result.settings,
@@ -119,8 +130,7 @@ def run(args: argparse.Namespace) -> int:
                "before": result.before, "iterations": result.iterations,
                "fe_resolves": len(result.iterations) - 1, "converged": result.converged,
                "quantization_floor_hz": result.quantization_floor_hz,
-               "verification": check, "removal_model": ("negative point mass: kinetic energy only, the removed "
-                                                        "material's stiffness neglected (small removals)") if args.removal else None,
+               "verification": check, "removal_model": _REMOVAL_MODELS.get(args.removal),
                "measured_split": None if measured is None else {"split_hz": measured[0], "mode_angle_deg": measured[1]},
                "provenance": prov}
         (tmp / "balance.json").write_text(json.dumps(doc, indent=1, default=float) + "\n", encoding="utf-8")

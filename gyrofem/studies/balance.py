@@ -26,7 +26,16 @@ Mass resolution and its floor. With equally spaced sites the achievable trims fo
 the residual split can be as large as |g|Δm/√2 whatever the iterations. The design reports this
 floor (``quantization_floor_hz``, the MILP's best residual on the last linearisation).
 
-Mass removal (``removal=True``): trims are negative point masses. Limits of that model: (i) removal
+Mass removal (``removal="elements"``, also ``removal=True``): each site's trim is material taken
+from the shell elements at the site (its footprint: the two lip-row elements beside the site's
+node), fem.assembly.removal: M → M − (r/m_F) M_F, which stays positive definite for every removal
+r below the footprint's mass m_F; balance allows r ≤ ½ m_F per site (and ≤ ``limit``). The
+sensitivity of a site is that of the mass change −M_F/m_F per kg (gyrofem.studies.pair2's
+derivation with S = Φᵀ(M_F/m_F)Φ); the removed material's stiffness is neglected, as for a point
+mass (fem.assembly.removal states the neglected term). The written case carries
+``removal = "elements"`` on every site, so its fresh solve is the same discrete model.
+
+Negative point masses (``removal="point"``, the earlier model). Limits of that model: (i) removal
 takes away kinetic energy only; the removed material's strain energy (the lip carries the largest
 circumferential bending strain of the n = 2 mode) is neglected, so it holds for removals much
 smaller than the lip element's mass and is first order in that ratio; (ii) beyond
@@ -53,7 +62,7 @@ import numpy as np
 from gyrofem.fem.case import PointMassSpec, load_case_text
 from gyrofem.fem.errors import GyrofemInputError
 from gyrofem.fem.progress import log
-from gyrofem.studies.pair2 import mass_sensitivity, node_point_map, solve_case
+from gyrofem.studies.pair2 import mass_matrix_sensitivity, mass_sensitivity, node_point_map, solve_case
 
 MG = 1e-6   # kg per mg
 
@@ -95,8 +104,21 @@ def _mass_text(m: float) -> str:
     return f"{float(m) + 0.0:.6e}"          # + 0.0: no "-0" for an empty removal site
 
 
-def trimmed_case_text(case, sites, masses, note: str = "") -> str:
-    """The case text with one [[imperfections.point_masses]] per site (zero masses included)."""
+def _removal_kind(removal) -> str | None:
+    """None (added mass), "point" or "elements" from the ``removal`` argument (True = "elements")."""
+    if removal is False or removal is None:
+        return None
+    if removal is True:
+        return "elements"
+    if removal not in ("point", "elements"):
+        raise GyrofemInputError(f"balance: removal must be 'point' or 'elements', got {removal!r}")
+    return removal
+
+
+def trimmed_case_text(case, sites, masses, note: str = "", removal=None) -> str:
+    """The case text with one [[imperfections.point_masses]] per site (zero masses included);
+    ``removal`` "elements": each site carries removal = "elements" (fem.assembly.removal)."""
+    kind = _removal_kind(removal)
     lines = [case.text.rstrip(), "", f"# ---- trim masses written by gyrofem balance{(': ' + note) if note else ''}",
              "# mass = 0: a trim site left empty (keeps its grid line: the case meshes as designed)"]
     for s, m in zip(sites, masses):
@@ -104,13 +126,16 @@ def trimmed_case_text(case, sites, masses, note: str = "") -> str:
                   f"theta_deg = {s.theta_deg:.9g}", f"location = \"{s.location}\""]
         if s.location != "lip":
             lines.append(f"z = {s.z!r}")
-        lines += [f"surface = \"{s.surface}\"", ""]
+        lines.append(f"surface = \"{s.surface}\"")
+        if kind == "elements":
+            lines.append("removal = \"elements\"")
+        lines.append("")
     return "\n".join(lines)
 
 
-def case_with_trim(case, sites, masses, note: str = ""):
+def case_with_trim(case, sites, masses, note: str = "", removal=None):
     """(text, Case) of ``case`` with the trim (validated by the case loader)."""
-    text = trimmed_case_text(case, sites, masses, note)
+    text = trimmed_case_text(case, sites, masses, note, removal)
     return text, load_case_text(text, case.source)
 
 
@@ -125,10 +150,29 @@ def _site_node(mesh, case, site: TrimSite) -> int:
     return k
 
 
-def site_gradients(mesh, model, state, case, sites) -> np.ndarray:
-    """G (2, S): dP_Hz/dm of each site [Hz/kg] (first order, gyrofem.studies.pair2)."""
+def site_gradients(mesh, model, state, case, sites, removal=None) -> np.ndarray:
+    """G (2, S): dP_Hz/dm of each site [Hz/kg] (first order, gyrofem.studies.pair2); ``removal``
+    "elements": of the footprint mass change M_F/m_F per kg (m < 0 removes)."""
+    if _removal_kind(removal) == "elements":
+        return np.column_stack([mass_matrix_sensitivity(state, D)[0] for D, _ in removal_footprints(mesh, model, case, sites)])
     return np.column_stack([mass_sensitivity(state, node_point_map(mesh, model, _site_node(mesh, case, s), s.zeta))[0]
                             for s in sites])
+
+
+def removal_footprints(mesh, model, case, sites) -> list:
+    """Per site (D, m_F): the footprint's mass matrix per kg of its mass, D = Tᵀ(M_F/m_F)T in the
+    solver DOFs (T the shell rows of the model's constraint map), and its mass m_F [kg]
+    (fem.assembly.removal)."""
+    from gyrofem.fem.assembly.removal import footprint
+    from gyrofem.fem.elements.shell import ShellMaterial
+    steel = case.material(mesh.shell.material or case.cylinder.material)
+    mat = ShellMaterial(steel.youngs_modulus, steel.poisson_ratio, steel.density)
+    Ts = model.T[:int(model.info.n_shell_dofs)].tocsr()
+    out = []
+    for s in sites:
+        fp = footprint(mesh.shell, mat, _site_node(mesh, case, s))
+        out.append(((Ts.T @ fp.M @ Ts).tocsr() / fp.mass, fp.mass))
+    return out
 
 
 def removal_limits(mesh, model, case, sites) -> np.ndarray:
@@ -256,13 +300,14 @@ def balance(case, *, sites=None, resolution: float = 0.01 * MG, limit: float = 5
     for h in harmonics:
         if h not in (1, 3):
             raise GyrofemInputError(f"balance: harmonics may be 1 and 3, got {h}")
+    kind = _removal_kind(removal)
     sites = tuple(sites) if sites is not None else lip_sites(case)
     S = len(sites)
     lower = np.full(S, -limit if removal else 0.0)
     upper = np.full(S, 0.0 if removal else limit)
     H, h0 = harmonic_rows(case, sites, harmonics) if harmonics else (None, None)
     result = BalanceResult(sites, np.zeros(S), settings={
-        "resolution_kg": resolution, "limit_kg": limit, "removal": removal, "goal": goal,
+        "resolution_kg": resolution, "limit_kg": limit, "removal": kind or False, "goal": goal,
         "target_split_hz": target_split_hz, "max_resolves": max_resolves, "harmonics": list(harmonics)})
     t = time.perf_counter()
     _, _, _, _, st0 = solve_case(case, n_modes)
@@ -272,9 +317,9 @@ def balance(case, *, sites=None, resolution: float = 0.01 * MG, limit: float = 5
     predicted = None
     for k in range(max_resolves + 1):
         t = time.perf_counter()
-        text, trial = case_with_trim(case, sites, masses, f"iteration {k}")
-        # removal: modes nearest the pair (a negative point mass adds a spurious mode of negative ω²)
-        target = float(np.mean(st0.frequencies_hz)) if removal else None
+        text, trial = case_with_trim(case, sites, masses, f"iteration {k}", kind)
+        # point removal: modes nearest the pair (a negative point mass adds a spurious mode of negative ω²)
+        target = float(np.mean(st0.frequencies_hz)) if kind == "point" else None
         mesh, model, _, _, state = solve_case(trial, n_modes, target)
         row = _state_row(k, state, masses, predicted, time.perf_counter() - t)
         result.iterations.append(row)
@@ -297,11 +342,15 @@ def balance(case, *, sites=None, resolution: float = 0.01 * MG, limit: float = 5
         if result.converged or k == max_resolves:
             result.masses_kg, result.trimmed_text = masses, text
             break
-        G = site_gradients(mesh, model, state, trial, sites)
-        if k == 0 and removal:
+        G = site_gradients(mesh, model, state, trial, sites, kind)
+        if k == 0 and kind == "point":
             pd = removal_limits(mesh, model, trial, sites)
             result.settings["indefinite_mass_threshold_per_site_kg"] = [float(x) for x in pd]
             lower = np.maximum(lower, -0.5 * pd)
+        if k == 0 and kind == "elements":
+            mf = np.array([m for _, m in removal_footprints(mesh, model, trial, sites)])
+            result.settings["footprint_mass_per_site_kg"] = [float(x) for x in mf]
+            lower = np.maximum(lower, -0.5 * mf)
         P = Pdev
         reference = masses
         if k == 0 and resolution > 0:      # round near the continuous least-mass trim
@@ -312,7 +361,9 @@ def balance(case, *, sites=None, resolution: float = 0.01 * MG, limit: float = 5
             reach = float(np.hypot(*design_trim(P, G, masses, resolution=0.0, lower=lower, upper=upper, goal=goal)[1]))
             if reach > target_split_hz:
                 what = (f"removal (per-site limit {np.min(-lower) / MG:.3g} to {np.max(-lower) / MG:.3g} mg: half the "
-                    "negative point mass that makes the mass matrix indefinite on this mesh)") if removal \
+                    "negative point mass that makes the mass matrix indefinite on this mesh)") if kind == "point" \
+                else (f"removal from the elements at the sites (per-site limit {np.min(-lower) / MG:.3g} to "
+                      f"{np.max(-lower) / MG:.3g} mg: the smaller of --limit-mg and half the footprint's mass)") if kind \
                 else f"added mass (per-site limit {limit / MG:g} mg)"
                 raise GyrofemInputError(f"balance: the {len(sites)} sites cannot null {state.split_hz:.4g} Hz by {what}: "
                                         f"first-order residual {reach:.3g} Hz")

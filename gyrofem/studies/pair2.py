@@ -146,7 +146,17 @@ def lip_point_map(mesh, model, theta: float) -> sp.csr_matrix:
 def mass_sensitivity(state: PairState, B: sp.csr_matrix) -> tuple[np.ndarray, float]:
     """(dP_Hz/dm (2,) [Hz/kg], d f̄/dm [Hz/kg]) of a point mass whose displacement map is B."""
     t = B @ state.shapes                                  # (3, 2): t_i = u_i(X)
-    S = t.T @ t
+    return _pencil_sensitivity(state, t.T @ t)
+
+
+def mass_matrix_sensitivity(state: PairState, D) -> tuple[np.ndarray, float]:
+    """(dP_Hz/dm, d f̄/dm) of a mass change M + m D (D [1/1] per kg, solver DOFs; e.g. a removal
+    footprint's M_F/m_F, fem.assembly.removal): the derivation above with S = Φᵀ D Φ in place of
+    (BΦ)ᵀ(BΦ) (for D = BᵀB the two are the same)."""
+    return _pencil_sensitivity(state, state.shapes.T @ (D @ state.shapes))
+
+
+def _pencil_sensitivity(state: PairState, S: np.ndarray) -> tuple[np.ndarray, float]:
     L = np.diag(state.lam)
     dA = -0.5 * state.frame @ (S @ L + L @ S) @ state.frame.T
     dP = split_vector(dA) / (2 * np.pi * state.mean_omega)

@@ -15,8 +15,8 @@ footprint's mass including nothing but its own elements). Several removals add t
 element; each element's total α must stay below 1 (no more material can be taken than is there).
 
 Definiteness (derived): the assembled M = (M − M_F) + M_F with both parts positive semidefinite
-(sums of element mass matrices), hence M(r) = (1 − α)(M − M_F) + ... more directly
-M − αM_F = (1 − α)M + α(M − M_F) ⪰ (1 − α)M ≻ 0 for α < 1. A negative point mass −r BᵀB
+(sums of element mass matrices), hence M − αM_F = (1 − α)M + α(M − M_F) ⪰ (1 − α)M ≻ 0 for
+α < 1: the pencil (M(r), M) has its eigenvalues in [1 − α, 1]. A negative point mass −r BᵀB
 instead turns M indefinite once r > 1/λ_max(B M⁻¹ Bᵀ) (≈ 0.1 mg per lip node on the reference
 meshes), which is why removal is modelled here and not by negative point masses.
 
@@ -24,8 +24,8 @@ Stiffness: kept. The removed material's strain energy is neglected, exactly as a
 stiffness is; the model is the first-order kinetic-energy effect of taking mass away (the balance
 design and the FE re-solves use the same M(r), so the trim is exact for this model). The neglected
 term would change ω² of a mode φ by −α φᵀK_Fφ against the kept +α ω² φᵀM_Fφ (the mass term);
-the ratio of the two for the pair at a lip footprint is measured in tests/test_removal.py and
-reported in the note with the case key's documentation (README, point-mass row).
+for the n = 2 pair at a lip footprint of the clamped reference device (coarse mesh) the ratio
+φᵀK_Fφ / (ω² φᵀM_Fφ) is 0.08–0.10, i.e. the neglected stiffness term is ≈ 10 % of the kept one.
 
 Footprint and mesh: the footprint is the mesh's elements at the site, so the removed material's
 extent follows the mesh; as the mesh is refined the model tends to the negative point mass, but

@@ -215,7 +215,8 @@ class _Electrodes:
 
 
 def _shell_matrices(resonator_mesh, case):
-    """Step 1: shell wall K, M, G with its point masses and edge springs (5 DOFs per node)."""
+    """Step 1: shell wall K, M, G with its point masses (added, or removed from the elements at the
+    site) and edge springs (5 DOFs per node)."""
     from gyrofem.fem.progress import stage
     from gyrofem.fem.elements.shell import ShellMaterial, assemble_shell, edge_springs, point_mass_matrices
     shell_mesh = resonator_mesh.shell
@@ -223,9 +224,17 @@ def _shell_matrices(resonator_mesh, case):
     with stage(f"assembling shell ({len(shell_mesh.elements)} quad9)"):
         sh = assemble_shell(shell_mesh, ShellMaterial(steel.youngs_modulus, steel.poisson_ratio, steel.density))
     Ks, Ms, Gs = sh.K, sh.M, sh.G
-    if resonator_mesh.point_masses:
-        Mp, Gp = point_mass_matrices(shell_mesh, resonator_mesh.point_masses)
+    lumped = [p for p in resonator_mesh.point_masses if getattr(p, "removal", "point") != "elements"]
+    removed = [(i, -p.mass, p.shell_node) for i, p in enumerate(resonator_mesh.point_masses)
+               if getattr(p, "removal", "point") == "elements" and p.mass != 0.0]
+    if lumped:
+        Mp, Gp = point_mass_matrices(shell_mesh, lumped)
         Ms, Gs = Ms + Mp, Gs + Gp
+    if removed:         # material taken from the elements at each site (fem.assembly.removal)
+        from gyrofem.fem.assembly.removal import removal_matrices
+        dM, dG, _ = removal_matrices(shell_mesh, ShellMaterial(steel.youngs_modulus, steel.poisson_ratio, steel.density),
+                                     removed, where=f"{case.source}: imperfections.point_masses")
+        Ms, Gs = Ms + dM, Gs + dG
     for end, edge in (("base", "base_edge"), ("lip", "lip_edge")):
         sup = getattr(case.supports, end)
         if sup.kind == "springs":
@@ -469,7 +478,8 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False, foot_rigid_
 
     The steps, each a function of this module:
 
-    1. shell wall (``fem.elements.shell.assemble_shell``) with point masses and edge springs
+    1. shell wall (``fem.elements.shell.assemble_shell``) with point masses (or material removed
+       from the elements at a site, :mod:`fem.assembly.removal`) and edge springs
        (``case.supports`` kind "springs") — :func:`_shell_matrices`;
     2. with ``[base] model = "superelement"`` the part ``base`` replaced by its Craig–Bampton
        superelement (:mod:`fem.assembly.superelement`): its physical DOFs are then [u of the tied

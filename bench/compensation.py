@@ -3,9 +3,11 @@ and a five-parameter calibration on synthetic measurements.
 
     python bench/compensation.py [--quick] [--json]
 
-* balance: the clamped reference device (cases/reference_vcg_clamped.toml, default mesh, 15,760
-  DOFs) with 1 mg at 15°, 16 lip sites, continuous masses, three re-solves: wall and CPU seconds
-  per FE solve and in total (run twice: the second run is the "warm" one — imports, caches);
+* balance: the base-disk reference device (cases/reference_vcg.toml, the embedded default;
+  default mesh, 17,817 DOFs with the trim sites; ``--device clamped``: the clamped device,
+  15,760 DOFs) with 1 mg at 15°, 16 lip sites, continuous masses, three re-solves forced: wall and
+  CPU seconds per FE solve and in total (run twice: the second run is the "warm" one — imports,
+  the base superelement's cache);
 * calibrate: the reference device on a base (solid base, coarse mesh 24 × 6, base 2 × 2) with
   the synthetic truth stem radius −5 %, e31 × 0.85, E + 2 %, 0.7 mg at 33° (τ 20/21 s at 30°
   given to the model: five parameters stem_radius, youngs_modulus, e31_scale, point_mass (2)):
@@ -38,10 +40,11 @@ def _since(t):
     return round(w - t[0], 2), round(c - t[1], 2)
 
 
-def bench_balance(quick: bool) -> dict:
+def bench_balance(quick: bool, device: str = "base") -> dict:
     from gyrofem.fem.case import load_case_text
     from gyrofem.studies.balance import balance
-    text = (ROOT / "cases" / "reference_vcg_clamped.toml").read_text(encoding="utf-8")
+    name = "reference_vcg.toml" if device == "base" else "reference_vcg_clamped.toml"
+    text = (ROOT / "cases" / name).read_text(encoding="utf-8")
     if quick:
         text = text.replace("n_circumferential = 40", "n_circumferential = 24").replace("n_axial = 12", "n_axial = 6")
     case = load_case_text(text + "\n[[imperfections.point_masses]]\nmass = 1.0e-6\ntheta_deg = 15.0\n", "bench_a.toml")
@@ -53,7 +56,7 @@ def bench_balance(quick: bool) -> dict:
         runs.append({"run": label, "wall_s": wall, "cpu_s": cpu, "fe_solves": len(res.iterations) + 1,
                      "solve_s": [r["seconds"] for r in res.iterations],
                      "splits_hz": [r["split_hz"] for r in res.iterations]})
-    return {"case": "clamped reference device + 1 mg at 15°", "mesh": "coarse" if quick else "default", "runs": runs}
+    return {"case": f"{name} + 1 mg at 15°", "mesh": "coarse" if quick else "default", "runs": runs}
 
 
 def bench_calibration() -> dict:
@@ -125,12 +128,15 @@ def main() -> int:
     p.add_argument("--quick", action="store_true")
     p.add_argument("--json", action="store_true")
     p.add_argument("--only", choices=("balance", "calibrate"), default=None)
+    p.add_argument("--device", choices=("base", "clamped"), default="base", help="balance: the base-disk (default) "
+                   "or the clamped reference device")
     a = p.parse_args()
-    out = {"cpu_count": os.cpu_count(), "load_average": os.getloadavg()}
+    out = {"cpu_count": os.cpu_count(), "load_average_start": os.getloadavg()}
     if a.only in (None, "balance"):
-        out["balance"] = bench_balance(a.quick)
+        out["balance"] = bench_balance(a.quick, a.device)
     if a.only in (None, "calibrate"):
         out["calibrate"] = bench_calibration()
+    out["load_average_end"] = os.getloadavg()
     out["peak_rss_mb"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
     print(json.dumps(out, indent=None if a.json else 1, default=float))
     return 0

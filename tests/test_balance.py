@@ -181,3 +181,24 @@ def test_trim_from_a_measured_split_balances_the_real_device():
     on_device = trimmed_case_text(device, lip_sites(device), res.masses_kg)
     fresh = verify(load_case_text(on_device, "device+trim.toml").text, "device+trim.toml")
     assert fresh["split_hz"] < 0.02 * st.split_hz
+
+
+@pytest.mark.parametrize("removal", [False, "elements"], ids=["added", "removed"])
+def test_base_disk_device_balances_at_the_resolution(removal):
+    """The base-disk reference device (cases/reference_vcg.toml, coarsest mesh: 16 × 4, base 1 × 1,
+    superelement base), 1 mg at 15°, 16 lip sites, 0.01 mg: the written case solved afresh is below
+    1 mHz or 1000× below its split before, within three re-solves."""
+    from gyrofem.studies.balance import MG, balance, verify
+    text = (ROOT / "cases" / "reference_vcg.toml").read_text(encoding="utf-8")
+    for a, b in {"n_circumferential = 40": "n_circumferential = 16", "n_axial = 12": "n_axial = 4",
+                 "base_radial_elements = 4": "base_radial_elements = 1", "disk_axial_elements = 6": "disk_axial_elements = 1",
+                 "stem_axial_elements = 2": "stem_axial_elements = 1"}.items():
+        text = text.replace(a, b)
+    from gyrofem.fem.case import load_case_text
+    case = load_case_text(text + MASS_15, "reference_vcg.toml+mass")
+    res = balance(case, resolution=0.01 * MG, removal=removal, max_resolves=3)
+    assert len(res.iterations) - 1 <= 3
+    assert np.allclose(res.masses_kg / (0.01 * MG), np.round(res.masses_kg / (0.01 * MG)), atol=1e-6)
+    fresh = verify(res.trimmed_text, "trimmed.toml")
+    assert fresh["split_hz"] == pytest.approx(res.iterations[-1]["split_hz"], rel=1e-6, abs=1e-9)
+    assert fresh["split_hz"] < 1e-3 or fresh["split_hz"] < 1e-3 * res.iterations[0]["split_hz"]

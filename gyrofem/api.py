@@ -162,16 +162,18 @@ def harmonic(dev: Device, net: str | None = None, *, others: str = "open", point
 
 
 def reduce(dev: Device, *, sense: str = "voltage", target_hz: float | None = None, nev: int = 12,
-           static_correction: bool = True, residual_modes: int = 16):
+           static_correction: bool = True, residual_modes: int = 16, modal: ModalResult | None = None):
     """The two-mode reduced model (generic gyro, eq. 5.1 of Loveday's dissertation) of ``dev``'s
     n = 2 pair, with electrode gains, residual modes and provenance. ``sense``: "voltage" (open
-    sense nets, gains in V/m) or "charge" (sense nets held at 0 V by a charge amplifier, C/m)."""
+    sense nets, gains in V/m) or "charge" (sense nets held at 0 V by a charge amplifier, C/m).
+    ``modal``: a :func:`modes` result of ``dev`` (electrodes "short") whose factorization of K
+    the reduction reuses (no new factorization on a supported device; the result is the same)."""
     from gyrofem.fem.reduction.two_mode import two_mode
     from gyrofem.fem.reduction.two_mode import sense_conditions
     from gyrofem.fem.damping import damping_spec
     return two_mode(dev.model, sense_conditions(dev.model, sense), target_hz=target_hz, damping=damping_spec(dev.case),
                     nev=nev, static_correction=static_correction, residual_modes=residual_modes,
-                    provenance=provenance(dev))
+                    provenance=provenance(dev), modes=modal.modes if modal is not None else None)
 
 
 def export(reduced, path, fmt: str | None = None) -> Path:

@@ -147,9 +147,10 @@ def run_case(case_path=None, output=None, points: int = 400, *, force: bool = Fa
                 sweep = analyse_sweep(model, drive, others="open", frequencies_hz=band, points=points,
                                       damping=StructuralDamping(quality_factor=q) if q else StructuralDamping(),
                                       modes=modes if band is not None else None)
-            (tmp / "harmonic.json").write_text(json.dumps(sweep, indent=1, default=float) + "\n")
-            from gyrofem.fem.plots.admittance import plot_sweep
-            plot_sweep({**sweep, "case": case.name}, str(tmp / "admittance.png"))
+            with stage("writing the admittance (JSON, PNG)"):
+                (tmp / "harmonic.json").write_text(json.dumps(sweep, indent=1, default=float) + "\n")
+                from gyrofem.fem.plots.admittance import plot_sweep
+                plot_sweep({**sweep, "case": case.name}, str(tmp / "admittance.png"))
             summary["harmonic"] = {"net": drive, "others": "open", "points": points,
                                    "from_hz": float(sweep["frequencies_hz"][0]), "to_hz": float(sweep["frequencies_hz"][-1]),
                                    "k_eff": sweep.get("k_eff"), "peak_radial_m_per_V": sweep.get("peak_radial_m_per_V")}
@@ -162,7 +163,8 @@ def run_case(case_path=None, output=None, points: int = 400, *, force: bool = Fa
                     "the |Y| extrema and inflates k_eff (eq. 2.19 assumes k²f/2 >> f/Q)"))
         if wanted & {"reduce", "export", "control"}:
             with stage("two-mode reduction (n = 2 pair)"):
-                reduced = two_mode(model, damping=damping_spec(case), provenance=prov)
+                # the modal solve's LDLᵀ of K (σ = 0, nets shorted) is reused: no new factorization
+                reduced = two_mode(model, damping=damping_spec(case), provenance=prov, modes=modes)
             summary["reduced_model"] = reduced.generic_gyro_parameters()
             rm = summary["reduced_model"]
             rm.update(pair_angle_fields(rm["split_hz"], rm["frequency_hz"], rm["mode_angle_deg"]))

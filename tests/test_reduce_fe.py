@@ -161,3 +161,60 @@ def test_export_round_trip_of_the_device_model(device, tmp_path):
         back = read(path)
         assert np.allclose(back.frequency_response([red.meta["pair_frequencies_hz"][0]]),
                            red.frequency_response([red.meta["pair_frequencies_hz"][0]]), rtol=1e-15, atol=0)
+
+
+def test_reduction_reuses_the_modal_factorization(device, monkeypatch):
+    """``two_mode(modes=...)`` on the modal solve's LDLᵀ of K (σ = 0: the clamped device's K is
+    positive definite) orders and factors nothing of its own — one full factorization for the
+    modal solve and the reduction together (counted), the Sturm counts and the resonant shift as
+    numerical refactorizations on its symbolic analysis — and gives the reduced model of the
+    reduction that factors its own K: the 2×2 matrices, gains and corrections to 1e-9 relative,
+    and the full model's responses at both resonances as the test above (1 %, 1°)."""
+    from gyrofem.fem.errors import GyrofemInputError
+    from gyrofem.fem.reduction.two_mode import reference_response, two_mode
+    from gyrofem.fem.solvers import factor as factor_module
+    from gyrofem.fem.solvers.harmonic import stiffness_with_conditions
+    from gyrofem.fem.solvers.modes import solve_modes
+    model, red = device
+    counts = {"factorizations": 0, "siblings": 0}
+    init, sibling = factor_module.LDLFactor.__init__, factor_module.LDLFactor.sibling
+
+    def counted_init(self, A):
+        counts["factorizations"] += 1
+        init(self, A)
+
+    def counted_sibling(self, B):
+        counts["siblings"] += 1
+        return sibling(self, B)
+    monkeypatch.setattr(factor_module.LDLFactor, "__init__", counted_init)
+    monkeypatch.setattr(factor_module.LDLFactor, "sibling", counted_sibling)
+    modes = solve_modes(model.M, model.K, 20)
+    assert modes.sigma == 0.0 and modes.factor.positive_definite
+    reused = two_mode(model, damping={"quality_factor": Q_FACTOR}, modes=modes)
+    assert counts["factorizations"] == 1
+    assert counts["siblings"] == 3              # upper Sturm edge of the modes and of the reduction; f_res
+    assert reused.meta["reused_modal_factor"] and not red.meta["reused_modal_factor"]
+    for name in ("stiffness", "damping", "gyroscopic", "input_matrix", "output_matrix", "static_correction",
+                 "resonant_correction", "static_correction_slope", "resonant_correction_slope",
+                 "residual_frequencies_hz"):
+        a, b = getattr(red, name), getattr(reused, name)
+        assert a.shape == b.shape, name
+        assert np.abs(b - a).max() <= 1e-9 * np.abs(a).max(), name
+    # residual terms c_k b_kᵀ/(ω_k² − ω² + iωγ_k): each term's sign is arbitrary (c_k and b_k flip
+    # together), so compare the terms' products and the summed response
+    assert reused.residual_labels == red.residual_labels
+    terms = lambda r: np.einsum("ok,ki->koi", r.residual_output, r.residual_input)  # noqa: E731
+    assert np.abs(terms(reused) - terms(red)).max() <= 1e-9 * np.abs(terms(red)).max()
+    f1, f2 = reused.meta["pair_frequencies_hz"]
+    freqs = np.array([f1, 0.5 * (f1 + f2), f2])
+    H = reference_response(model, reused.meta["conditions"], freqs, quality_factor=Q_FACTOR)
+    Hr = reused.frequency_response(freqs)
+    assert np.abs(Hr / H - 1).max() < TOL["magnitude_rel"]
+    assert np.degrees(np.abs(np.angle(Hr / H))).max() < TOL["phase_deg"]
+    # modes at a target frequency (another shift): not reusable, the reduction factors its own
+    near = solve_modes(model.M, model.K, 8, target_hz=f1)
+    assert not two_mode(model, damping={"quality_factor": Q_FACTOR}, modes=near).meta["reused_modal_factor"]
+    # modes of another stiffness (every net open): refused, one line
+    K_open = stiffness_with_conditions(model, {name: "open" for name in model.net_names})
+    with pytest.raises(GyrofemInputError, match="modes= was not solved on this model's stiffness"):
+        two_mode(model, modes=solve_modes(model.M, K_open, 8))

@@ -144,3 +144,34 @@ def test_band_edges_never_cut_a_pair_and_say_so():
     near = eigensolve(K, M, Nearest(3, _hz(lam[7])))          # j = 4 pair and a neighbour pair
     assert near.eigenvalues.size in (4, 5) and np.any(np.isclose(near.eigenvalues, lam[7], rtol=1e-10))
     assert np.sum(np.isclose(near.eigenvalues, lam[7], rtol=1e-9)) == 2
+
+
+def test_pardiso_stays_on_one_thread_after_threadpoolctl_restores_mkl():
+    """threadpoolctl limits and then restores "BLAS" threads around the shell assembly and the
+    solves (fem.elements.shell.single_thread_blas); once MKL is loaded (by PARDISO) it is one of
+    those libraries, and its restore is a thread-local mkl_set_num_threads_local(max threads) that
+    overrides PARDISO's one-thread domain setting. Every PARDISO call must still run on one thread
+    (the results' independence of the thread count; a slot-2 refactorization on 2 threads after
+    that sequence crashed the process in tests/test_modes.py when run after this file)."""
+    import ctypes
+
+    from threadpoolctl import ThreadpoolController
+
+    import gyrofem.fem.solvers.factor as factor_module
+    lib = factor_module._mkl()
+    n = 2000
+    A = _chain(n)
+    lam = 2 - 2 * np.cos(np.arange(1, n + 1) * np.pi / (n + 1))
+    F = LDLFactor(A - 0.3 * sp.identity(n))                      # MKL loaded from here on
+    controller = ThreadpoolController()                          # created after: it controls MKL
+    with controller.limit(limits=1, user_api="blas"):
+        pass
+    pardiso_threads = lambda: int(lib.MKL_Domain_Get_Max_Threads(ctypes.c_int(4)))  # noqa: E731
+    import os
+    if (os.cpu_count() or 1) > 1 and not os.environ.get("MKL_NUM_THREADS"):
+        assert pardiso_threads() > 1              # the restore did undo the domain setting
+    with factor_module._one_pardiso_thread():     # what every PARDISO call runs inside
+        assert pardiso_threads() == 1
+    assert F.negative_eigenvalues_of(A - 1.7 * sp.identity(n)) == int(np.sum(lam < 1.7))
+    X = F.solve(np.ones(n))
+    assert np.abs((A - 0.3 * sp.identity(n)) @ X - 1).max() < 1e-8

@@ -406,14 +406,56 @@ def _check_conditions(model, conditions: dict | None) -> dict:
     return conds
 
 
-def _ShiftInvert(K, M, U, Coo, sigma: float):      # noqa: N802 - kept name of the former class
-    """(K + U C⁻¹ Uᵀ − σ M)⁻¹ by one LDLᵀ of K − σM and the Woodbury identity
-    (:class:`fem.solvers.eigen.ShiftInvert`).
+def _ShiftInvert(K, M, U, Coo, sigma: float, factor=None):      # noqa: N802 - kept name of the former class
+    """(K + U C⁻¹ Uᵀ − σ M)⁻¹ by one LDLᵀ of K − σM (``factor``, or a new one) and the Woodbury
+    identity (:class:`fem.solvers.eigen.ShiftInvert`).
 
     U = Θ_open, C = capacitance of the open nets: open nets stiffen K by Θ_o C_oo⁻¹ Θ_oᵀ (eq. 6.4)."""
     from gyrofem.fem.solvers.eigen import LowRankUpdate, ShiftInvert
     update = LowRankUpdate(np.asarray(U, dtype=float), np.asarray(Coo, dtype=float)) if U.shape[1] else None
-    return ShiftInvert(K, M, sigma, update)
+    return ShiftInvert(K, M, sigma, update, factor=factor)
+
+
+def _modal_operator(modes, K, M, U, Coo):
+    """The open-net operator (K + U C⁻¹ Uᵀ)⁻¹ on the LDLᵀ of K that a modal solve kept
+    (``modes.factor``: a :class:`fem.solvers.eigen.ShiftInvert` at σ = 0 without update, i.e.
+    all nets shorted on a supported device) — no new factorization; None when the modes were
+    solved at another shift (free structure, target frequency) or with an update.
+
+    The factor must be of this K: checked by the normwise backward error of one solve,
+    ‖Kx − b‖∞ / (‖K‖∞‖x‖∞ + ‖b‖∞) ≤ 1e-10 for a seeded random b (a backward-stable LDLᵀ of K
+    gives ~1e-16; the factor of another stiffness, e.g. with open nets, gives orders more)."""
+    from gyrofem.fem.solvers.eigen import ShiftInvert
+    op = getattr(modes, "factor", None)
+    if not isinstance(op, ShiftInvert) or op.sigma != 0.0 or op.update is not None:
+        return None
+    if op.shape != K.shape:
+        raise GyrofemInputError(f"two-mode reduction: modes= has {op.shape[0]} DOFs, the model {K.shape[0]}")
+    b = np.random.default_rng(0).standard_normal(K.shape[0])
+    x = op.factor.solve(b)
+    knorm = float(abs(K).sum(axis=1).max())
+    err = float(np.abs(K @ x - b).max()) / (knorm * float(np.abs(x).max()) + float(np.abs(b).max()))
+    if not err <= 1e-10:
+        raise GyrofemInputError(f"two-mode reduction: modes= was not solved on this model's stiffness with every "
+                                f"net shorted (backward error {err:.1e} of its factor)")
+    from gyrofem.fem.elements.shell import single_thread_blas
+    with single_thread_blas():           # as inside eigensolve: the Woodbury products summed in one order
+        return _ShiftInvert(K, M, U, Coo, 0.0, factor=op.factor)
+
+
+def _residual_at_shift(op0, K, M, U, Coo, sigma, residual):
+    """``residual(op)`` with op = (K + U C⁻¹ Uᵀ − σM)⁻¹ on a sibling LDLᵀ of ``op0``'s factor
+    (its ordering and symbolic analysis reused, :meth:`fem.solvers.factor.LDLFactor.sibling`),
+    or on a factorization of its own when the patterns differ."""
+    from gyrofem.fem.solvers.eigen import shifted
+    from gyrofem.fem.solvers.factor import LDLFactor
+    base = getattr(op0, "factor", None)
+    base = getattr(base, "ldl", base)
+    if isinstance(base, LDLFactor):
+        with base.sibling(shifted(K, M, sigma)) as F:
+            if F is not None:
+                return residual(_ShiftInvert(K, M, U, Coo, sigma, factor=F))
+    return residual(_ShiftInvert(K, M, U, Coo, sigma))
 
 
 def _eigenpairs(K, M, U, Coo, target_hz, nev, op=None):
@@ -747,7 +789,7 @@ def two_mode(model, conditions: dict | None = None, *, target_hz: float | None =
              damping: dict | None = None, n: int = 2, nev: int = 8, pair: tuple | None = None,
              static_correction: bool = True, frame: str = "auto", normalization: str = "auto",
              geometry=None, provenance: dict | None = None, residual_modes: int = 16,
-             residual_tol: float = 1e-3) -> ReducedModel:
+             residual_tol: float = 1e-3, modes=None) -> ReducedModel:
     """Reduce a coupled FE model (``fem.assembly.model.FEModel``) to the two-mode generic gyro.
 
     ``conditions``: net -> "driven" (input, volts), "open" (q = 0, voltage output, stiffens by
@@ -805,6 +847,13 @@ def two_mode(model, conditions: dict | None = None, *, target_hz: float | None =
     is ``meta["residual"]["max_unselected_score"]``, relative to the pair's static response).
     The modes left out are not represented at their own resonances: their resonances (and
     the frequencies above the highest selected mode) end the band where the model holds.
+
+    ``modes``: a :class:`fem.solvers.modes.ModeSet` of this model with every net shorted (e.g.
+    the modal solve of ``gyrofem run``) whose LDLᵀ of K at σ = 0 is reused (with ``target_hz``
+    None): the open-net eigen-solve, its Sturm counts, the static and the resonant corrections
+    then need no new ordering or factorization of their own (the counts and the resonant shift
+    are numerical refactorizations on its symbolic analysis). Modes solved at another shift are
+    not reusable and the reduction factors its own (``meta["reused_modal_factor"]`` says which).
     """
     import scipy.sparse as sp
     from gyrofem.fem.progress import stage
@@ -820,8 +869,10 @@ def two_mode(model, conditions: dict | None = None, *, target_hz: float | None =
     if extra < 0:
         raise GyrofemInputError(f"two-mode reduction: residual_modes must be >= 0, got {residual_modes}")
     where = f"near {target_hz:g} Hz" if target_hz else f"(lowest {nev} modes)"
-    with stage(f"two-mode reduction: eigenpairs {where}" + (f" + {extra} residual-mode candidates" if extra else "")):
-        lam_all, phi_all, shift_op = _eigenpairs(K, M, Uo, Coo, target_hz, nev + extra)
+    reuse = _modal_operator(modes, K, M, Uo, Coo) if (modes is not None and target_hz is None) else None
+    with stage(f"two-mode reduction: eigenpairs {where}" + (f" + {extra} residual-mode candidates" if extra else "")
+               + (" on the modal solve's factor" if reuse is not None else "")):
+        lam_all, phi_all, shift_op = _eigenpairs(K, M, Uo, Coo, target_hz, nev + extra, op=reuse)
     factor0 = shift_op if target_hz is None else None
     # the pair is searched among the nev modes nearest the shift (the modes a solve with
     # nev alone returns); the other computed modes are the residual-mode candidates
@@ -887,7 +938,7 @@ def two_mode(model, conditions: dict | None = None, *, target_hz: float | None =
             op0 = factor0 or _ShiftInvert(K, M, Uo, Coo, 0.0)
             S, S_slope = residual(op0)
             f_res = float((1.0 - 1e-3) * math.sqrt(lam_pair.min()) / (2 * math.pi))
-            S_res, S_res_slope = residual(_ShiftInvert(K, M, Uo, Coo, (2 * math.pi * f_res) ** 2))
+            S_res, S_res_slope = _residual_at_shift(op0, K, M, Uo, Coo, (2 * math.pi * f_res) ** 2, residual)
         if extra:
             with stage("two-mode reduction: residual modes (selected truncated modes, Krylov residual vectors)"):
                 Ke_mv = lambda X: K @ X + (Uo @ np.linalg.solve(Coo, Uo.T @ X) if o else 0.0)  # noqa: E731
@@ -903,6 +954,7 @@ def two_mode(model, conditions: dict | None = None, *, target_hz: float | None =
         "conditions": conds,
         "damping": damping_note,
         "ndof": int(model.ndof),
+        "reused_modal_factor": reuse is not None,
         "frame": "geometry" if (frame == "geometry" or (frame == "auto" and geo is not None)) else "electrodes",
         "frame_residual": float(np.linalg.norm([PhiT_theta[nm] @ E[:, 0] for nm in names
                                                 if model.net_roles.get(nm, "") in SECONDARY_ROLES])),

@@ -94,6 +94,26 @@ def default_shift(K, M) -> float:
     return -1e-6 * float(np.median(np.abs(dk[ok]) / dm[ok]))
 
 
+def shifted(K, M, sigma: float) -> sp.csr_matrix:
+    """K − σM in CSR, stored where K or M is nonzero — for σ = 0 too (SciPy's K − 0·M keeps K's
+    pattern only) — so that every shift of one pencil has one sparsity pattern and reuses one
+    ordering and symbolic analysis (:meth:`LDLFactor.sibling`). Values exact: K − 0·M = K."""
+    if sigma != 0.0:
+        return sp.csr_matrix(K - sigma * M)
+    Kc, Mc = sp.coo_matrix(K), sp.coo_matrix(M)
+    rows = np.concatenate([Kc.row, Mc.row])
+    cols = np.concatenate([Kc.col, Mc.col])
+    vals = sp.coo_matrix((np.concatenate([Kc.data, np.zeros(Mc.nnz)]), (rows, cols)), shape=K.shape).tocsr()
+    mags = sp.coo_matrix((np.concatenate([np.abs(Kc.data), np.abs(Mc.data)]), (rows, cols)), shape=K.shape).tocsr()
+    keep = mags.data != 0.0
+    del mags, rows, cols
+    if keep.all():
+        return vals
+    row = np.repeat(np.arange(K.shape[0]), np.diff(vals.indptr))
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(row[keep], minlength=K.shape[0]))])
+    return sp.csr_matrix((vals.data[keep], vals.indices[keep], indptr), shape=K.shape)
+
+
 @dataclass(frozen=True)
 class LowRankUpdate:
     """The stiffness update U C⁻¹ Uᵀ (U: n × r, C: r × r symmetric positive definite)."""
@@ -118,7 +138,7 @@ class ShiftInvert:
         self.sigma = float(sigma)
         self.shape = K.shape
         self.dtype = np.dtype(float)
-        self.factor = factor if factor is not None else factorize((K - self.sigma * M).tocsr())
+        self.factor = factor if factor is not None else factorize(shifted(K, M, self.sigma))
         self.update = update if update is not None and update.rank else None
         if self.update is not None:
             U = np.asarray(self.update.U, float)
@@ -152,15 +172,37 @@ class ShiftInvert:
 def sturm_count(K, M, lam: float, update: LowRankUpdate | None = None, like=None) -> int:
     """Number of eigenvalues of (K + U C⁻¹ Uᵀ) φ = λ M φ below ``lam`` (one LDLᵀ of K − lam M;
     ``like``: an :class:`LDLFactor` of K − σM whose ordering and symbolic analysis are reused
-    when the pattern is the same, and the update absent)."""
-    A = (K - lam * M).tocsr()
+    when the pattern is the same — :meth:`LDLFactor.sibling`; with the update, the Haynsworth
+    count of the module docstring on that factor)."""
+    A = shifted(K, M, lam)
     like = getattr(like, "ldl", like)
-    if update is None and isinstance(like, LDLFactor):
-        neg = like.negative_eigenvalues_of(A)
-        if neg is not None:
-            return neg
+    if isinstance(like, LDLFactor):
+        with like.sibling(A) as F:
+            if F is not None:
+                return ShiftInvert(K, M, lam, update, factor=F).count_below
     op = ShiftInvert(K, M, lam, update, factor=LDLFactor(A))
     return op.count_below
+
+
+def lowest_modes_operator(K, M, update: LowRankUpdate | None = None) -> ShiftInvert:
+    """The shift-invert operator for the lowest modes: σ = 0 when the LDLᵀ of K shows it
+    positive definite (inertia (0, 0, n) and no perturbed pivot: a supported structure), so that
+    the same factor is K⁻¹ for the static solves of a reduction or static correction; otherwise
+    (a free structure: K singular; DOFs without mass: K indefinite) σ = :func:`default_shift`
+    (one more factorization when K was tried first). ``operator.positive_definite`` says which."""
+    M = sp.csr_matrix(M)
+    massless = bool(np.any(np.asarray(M.diagonal()) == 0.0))
+    if not massless:
+        F = factorize(shifted(K, M, 0.0))
+        pd = (isinstance(F, LDLFactor) and F.inertia == (0, 0, F.n) and F.perturbed_pivots == 0)
+        if pd:
+            op = ShiftInvert(K, M, 0.0, update, factor=F)
+            op.positive_definite = True
+            return op
+        del F
+    op = ShiftInvert(K, M, default_shift(K, M), update)
+    op.positive_definite = False
+    return op
 
 
 # --------------------------------------------------------------------------- result

@@ -21,6 +21,7 @@
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
 
@@ -46,16 +47,12 @@ def is_symmetric(A, rtol: float = 1e-13) -> bool:
 @functools.lru_cache(maxsize=1)
 def _pardiso_function():
     """The ``pardiso`` entry point of MKL's runtime library (located by ``pypardiso``)."""
-    import pypardiso
-
-    lib = pypardiso.PyPardisoSolver().libmkl
-    # one thread for PARDISO (MKL_DOMAIN_PARDISO = 4): its parallel factorization and solves sum
-    # in a thread-dependent order, so the last digits (and the basis chosen inside a degenerate
-    # eigenspace downstream) would depend on the thread count; sequential, they do not
-    try:
+    lib = _mkl()
+    try:                                # the PARDISO domain on one thread (see _one_pardiso_thread)
         lib.MKL_Domain_Set_Num_Threads(ctypes.c_int(1), ctypes.c_int(4))
     except AttributeError:                                 # pragma: no cover - very old MKL
         lib.MKL_Set_Num_Threads(ctypes.c_int(1))
+    lib.MKL_Set_Num_Threads_Local.restype = ctypes.c_int
     fn = lib.pardiso
     i32 = ctypes.POINTER(ctypes.c_int32)
     fn.argtypes = [ctypes.POINTER(ctypes.c_int64), i32, i32, i32, i32, i32, ctypes.c_void_p, i32, i32, i32,
@@ -64,10 +61,53 @@ def _pardiso_function():
     return fn
 
 
+@contextlib.contextmanager
+def _one_pardiso_thread():
+    """PARDISO on one thread for the ``with`` block (a thread-local MKL setting, the caller's
+    restored after).
+
+    Its parallel factorization and solves sum in a thread-dependent order, so the last digits
+    (and the basis chosen inside a degenerate eigenspace downstream) would depend on the thread
+    count; sequential, they do not. Setting the PARDISO domain once is not enough:
+    ``threadpoolctl`` (BLAS limited to one thread around the shell assembly and the solves,
+    fem.elements.shell.single_thread_blas) sees MKL once it is loaded and restores its "previous"
+    count with mkl_set_num_threads_local(max threads), a thread-local setting that overrides the
+    domain's: PARDISO then ran on 2 threads for the rest of the process (measured), and a second
+    numerical factorization into factor slot 2 after that crashed the process (segmentation
+    fault; tests/test_solvers.py runs that sequence)."""
+    lib = _mkl()
+    previous = lib.MKL_Set_Num_Threads_Local(ctypes.c_int(1))
+    try:
+        yield
+    finally:
+        lib.MKL_Set_Num_Threads_Local(ctypes.c_int(previous))
+
+
+@functools.lru_cache(maxsize=1)
+def _mkl():
+    import pypardiso
+    return pypardiso.PyPardisoSolver().libmkl
+
+
 def _upper_with_diagonal(A) -> sp.csr_matrix:
     """Upper triangle of A in CSR with every diagonal entry stored (PARDISO's symmetric input;
-    explicit zeros are kept by the COO → CSR conversion)."""
+    explicit zeros kept). Fast path for a canonical CSR whose diagonal is in the pattern (K − σM
+    of an assembled model): a mask on the stored entries, no COO round trip; otherwise the
+    diagonal is added by a COO → CSR conversion (same result)."""
     n = A.shape[0]
+    A = sp.csr_matrix(A)
+    if not A.has_canonical_format:
+        A = A.copy()
+        A.sum_duplicates()                         # sorted indices, no duplicates
+    counts = np.diff(A.indptr)
+    rows = np.repeat(np.arange(n, dtype=A.indices.dtype), counts)
+    keep = A.indices >= rows
+    has_diag = np.zeros(n, bool)
+    has_diag[rows[A.indices == rows]] = True
+    if has_diag.all():
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(rows[keep], minlength=n), out=indptr[1:])
+        return sp.csr_matrix((A.data[keep], A.indices[keep], indptr), shape=(n, n))
     U = sp.triu(A, format="coo")
     Ut = sp.csr_matrix((np.concatenate([U.data, np.zeros(n)]),
                         (np.concatenate([U.row, np.arange(n)]), np.concatenate([U.col, np.arange(n)]))),
@@ -143,53 +183,69 @@ class LDLFactor:
 
     def negative_eigenvalues_of(self, B) -> int | None:
         """Number of negative eigenvalues of a symmetric B with the same sparsity pattern as A
-        (e.g. K − eM next to K − σM), by a second numerical LDLᵀ that reuses A's ordering and
-        symbolic analysis (PARDISO phase 22 into factor slot 2, A's factor kept; for factors above
-        ``LOW_MEMORY_BYTES`` in A's own slot, then A refactored). None if the pattern differs
-        (then factor B on its own)."""
-        Bt = _upper_with_diagonal(sp.csr_matrix(B))
+        (e.g. K − eM next to K − σM) by :meth:`sibling`; None if the pattern differs (then
+        factor B on its own)."""
+        with self.sibling(B) as F:
+            return None if F is None else F.n_negative
+
+    @contextlib.contextmanager
+    def sibling(self, B):
+        """A second numerical LDLᵀ of a symmetric B with A's sparsity pattern (e.g. K − eM next to
+        K − σM) that reuses A's ordering and symbolic analysis, for the ``with`` block:
+        yields an object with ``solve``, ``n_negative``, ``inertia`` (None if the pattern
+        differs: then factor B on its own). PARDISO phase 22 into factor slot 2, A's factor kept;
+        for factors above ``LOW_MEMORY_BYTES`` B goes into A's own slot and A is refactored at
+        the end of the block (one more numerical factorization; never two large factors at once).
+        A must not be used inside the block."""
+        Bt = _upper_with_diagonal(B)
         if not (np.array_equal(Bt.indptr, self._ia) and np.array_equal(Bt.indices, self._ja)):
-            return None
+            yield None
+            return
         data = np.ascontiguousarray(Bt.data, dtype=np.float64)
+        del Bt
         z = np.zeros((self.n, 1))
-        if self.memory_bytes <= LOW_MEMORY_BYTES:
-            self._call(22, z, z.copy(), mnum=2, a=data)
-            neg = int(self._iparm[22])
-            self._call(0, z, z.copy(), mnum=2, a=data)           # release slot 2
-        else:
-            # large factors: never two at once — B into A's slot, then A's values back (one more
-            # numerical factorization; the peak memory stays that of one factor)
-            self._call(22, z, z.copy(), mnum=1, a=data)
-            neg = int(self._iparm[22])
-            self._call(22, z, z.copy(), mnum=1)
-        return neg
+        slot = 2 if self.memory_bytes <= LOW_MEMORY_BYTES else 1
+        self._call(22, z, z.copy(), mnum=slot, a=data)
+        sib = _Sibling(self, slot, data)
+        try:
+            yield sib
+        finally:
+            sib._alive = False
+            if slot == 2:
+                self._call(0, z, z.copy(), mnum=2, a=data)           # release slot 2
+            else:
+                self._call(22, z, z.copy(), mnum=1)                 # A's values back
 
     def _call(self, phase, b, x, mnum=1, a=None):
         err = ctypes.c_int32(0)
         i32 = ctypes.POINTER(ctypes.c_int32)
         a = self._a if a is None else a
         nrhs = 1 if b.ndim == 1 else b.shape[1]
-        self._fn(self._pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)), ctypes.byref(ctypes.c_int32(2)),
-                 ctypes.byref(ctypes.c_int32(mnum)),
-                 ctypes.byref(ctypes.c_int32(self._MTYPE)), ctypes.byref(ctypes.c_int32(phase)),
-                 ctypes.byref(ctypes.c_int32(self.n)), a.ctypes.data, self._ia.ctypes.data_as(i32),
-                 self._ja.ctypes.data_as(i32), None, ctypes.byref(ctypes.c_int32(nrhs)),
-                 self._iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(0)), b.ctypes.data, x.ctypes.data,
-                 ctypes.byref(err))
+        with _one_pardiso_thread():
+            self._fn(self._pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)), ctypes.byref(ctypes.c_int32(2)),
+                     ctypes.byref(ctypes.c_int32(mnum)),
+                     ctypes.byref(ctypes.c_int32(self._MTYPE)), ctypes.byref(ctypes.c_int32(phase)),
+                     ctypes.byref(ctypes.c_int32(self.n)), a.ctypes.data, self._ia.ctypes.data_as(i32),
+                     self._ja.ctypes.data_as(i32), None, ctypes.byref(ctypes.c_int32(nrhs)),
+                     self._iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(0)), b.ctypes.data, x.ctypes.data,
+                     ctypes.byref(err))
         if err.value != 0:
             raise SolverError(f"PARDISO phase {phase} failed ({err.value}: {_PARDISO_ERRORS.get(err.value, '?')}) "
                               f"on a {self.n}-DOF matrix")
 
     def solve(self, b) -> np.ndarray:
+        return self._solve(b, 1, self._a)
+
+    def _solve(self, b, mnum, a):
         b = np.asarray(b)
         if np.iscomplexobj(b):
-            return self.solve(b.real) + 1j * self.solve(b.imag)
+            return self._solve(b.real, mnum, a) + 1j * self._solve(b.imag, mnum, a)
         one = b.ndim == 1
         B = np.asfortranarray(b.reshape(self.n, -1), dtype=np.float64)
         if B.shape[1] == 0:
             return np.zeros(b.shape)
         X = np.zeros_like(B, order="F")
-        self._call(33, B, X)
+        self._call(33, B, X, mnum=mnum, a=a)
         return X[:, 0].copy() if one else np.ascontiguousarray(X)
 
     def __del__(self):
@@ -199,6 +255,26 @@ class LDLFactor:
                 self._call(-1, np.zeros(1), np.zeros(1))
             except Exception:       # pragma: no cover - interpreter shutdown
                 pass
+
+
+class _Sibling:
+    """The LDLᵀ of :meth:`LDLFactor.sibling` (valid inside its ``with`` block only)."""
+
+    def __init__(self, owner: LDLFactor, slot: int, data: np.ndarray):
+        self._owner, self._slot, self._data, self._alive = owner, slot, data, True
+        self.n, self.shape, self.dtype = owner.n, owner.shape, owner.dtype
+        ip = owner._iparm
+        self.n_negative, self.n_positive = int(ip[22]), int(ip[21])
+        self.perturbed_pivots = int(ip[13])
+
+    @property
+    def inertia(self) -> tuple:
+        return self.n_negative, self.n - self.n_negative - self.n_positive, self.n_positive
+
+    def solve(self, b) -> np.ndarray:
+        if not self._alive:
+            raise RuntimeError("LDLFactor.sibling: the factor is used outside its with-block")
+        return self._owner._solve(b, self._slot, self._data)
 
 
 # --------------------------------------------------------------------------- SuperLU

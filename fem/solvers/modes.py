@@ -105,19 +105,24 @@ def solve_modes(M, K, n_modes: int = 12, *, target_hz: float | None = None, fact
 
     ``sigma`` [rad²/s²] and ``factor`` (of K − σM, or a :class:`fem.solvers.eigen.ShiftInvert`)
     reuse a shift and its factorization; ``update`` a :class:`fem.solvers.eigen.LowRankUpdate`
-    (K + U C⁻¹ Uᵀ). For the lowest modes the default shift is slightly negative, so free
-    structures (singular K) work.
+    (K + U C⁻¹ Uᵀ). For the lowest modes (no shift, factor or target given) the shift is σ = 0
+    when the LDLᵀ of K shows it positive definite (a supported device: the kept factor is then
+    K⁻¹ itself, reused by the two-mode reduction and the static corrections), otherwise slightly
+    negative (:func:`fem.solvers.eigen.default_shift`), so free structures (singular K) work.
     """
-    from gyrofem.fem.solvers.eigen import Lowest, Nearest, ShiftInvert, default_shift, eigensolve
+    from gyrofem.fem.solvers.eigen import (Lowest, Nearest, ShiftInvert, default_shift, eigensolve,
+                                            lowest_modes_operator)
     n = M.shape[0]
     if n_modes < 1 or n_modes >= n - 1:
         raise GyrofemInputError(f"modes: n_modes must be in 1..{n - 2}, got {n_modes}")
     request = Lowest(n_modes) if target_hz is None else Nearest(n_modes, float(target_hz))
-    if sigma is None:
-        sigma = default_shift(K, M) if target_hz is None else (2 * np.pi * target_hz) ** 2
     if isinstance(factor, ShiftInvert):
         op = factor
+    elif factor is None and sigma is None and target_hz is None:
+        op = lowest_modes_operator(K, M, update)        # σ = 0 if K is positive definite
     else:
+        if sigma is None:
+            sigma = default_shift(K, M) if target_hz is None else (2 * np.pi * target_hz) ** 2
         op = ShiftInvert(K, M, sigma, update, factor=factor)
     with single_thread_blas():
         res = eigensolve(K, M, request, operator=op, update=update, seed=seed)

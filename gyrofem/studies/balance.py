@@ -20,11 +20,15 @@ case lists every site, including those that received no mass (mass = 0 keeps the
 line, so the trimmed case meshes exactly as the model the trim was designed on: the fresh solve of
 the written file is the same discrete model; a changed grid alone would move a split of a few mHz).
 
-Mass resolution and its floor. With equally spaced sites the achievable trims form a lattice:
-16 lip sites give g_s along only four directions (±cos 2nθ, ±sin 2nθ axes; 4θ_s ∈ {0°, 90°, 180°,
-270°}), so with resolution Δm each split component can only be set to a multiple of |g|Δm —
-the residual split can be as large as |g|Δm/√2 whatever the iterations. The design reports this
-floor (``quantization_floor_hz``, the MILP's best residual on the last linearisation).
+Mass resolution and its floor. With resolution Δm the achievable trims form a set of lattice
+points: 16 equally spaced lip sites give g_s along only four directions (±cos 2nθ, ±sin 2nθ
+axes; 4θ_s ∈ {0°, 90°, 180°, 270°}), so one site per direction sets each split component to a
+multiple of |g|Δm (residual up to |g|Δm/√2). The sites of one direction do not have equal |g|
+(above a plate or between plates, and the imperfection: 49.5–59.7 mHz per 0.01 mg on the base-disk
+reference device), so two of them combine into much finer steps n₁g₁ + n₂g₂ (first-order floor
+≈ 0.1 mHz with a few hundred quanta), at the price of larger redistributions. The design's change
+penalty (``change_cost``, below) keeps redistributions where the linearisation holds, and its
+best residual on the last linearisation is reported as ``quantization_floor_hz``.
 
 Mass removal (``removal="elements"``, also ``removal=True``): each site's trim is material taken
 from the shell elements at the site (its footprint: the two lip-row elements beside the site's

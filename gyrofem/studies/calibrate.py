@@ -492,7 +492,7 @@ def synthetic(truth_case, template, noise: float = 1e-3, seed: int = 1, n_modes:
     coarsest test mesh 36 elements around instead of 48: a 0.31 Hz mesh-induced split with no mass,
     and a 0.7 mg mass's split-vector change 5.2 Hz against 4.0 Hz interpolated on 48 elements),
     a discretization jump that no parameter of the fit represents. Other point masses (on the wall,
-    or not at mid-surface) stay in the mesh."""
+    not at mid-surface, or removals from the elements) stay in the mesh."""
     from gyrofem.studies.measured import Measurements, Quantity
     if masses not in ("interpolated", "meshed"):
         raise GyrofemInputError(f"synthetic: masses must be 'interpolated' or 'meshed', got {masses!r}")
@@ -500,7 +500,7 @@ def synthetic(truth_case, template, noise: float = 1e-3, seed: int = 1, n_modes:
     if masses == "interpolated" and truth_case.imperfections.point_masses:
         keep = []
         for pm in truth_case.imperfections.point_masses:
-            if pm.location == "lip" and pm.surface == "mid":
+            if pm.location == "lip" and pm.surface == "mid" and getattr(pm, "removal", "point") == "point":
                 fixed.append((pm.mass, pm.theta))
             else:
                 keep.append(pm)

@@ -10,8 +10,8 @@ scale by (1 − α):
 
     M(r) = M − α M_F,   G(r) = G − α G_F,   α = r / m_F,   m_F = e_xᵀ M_F e_x
 
-(M_F, G_F the footprint elements assembled alone; e_x a unit rigid translation, so m_F is the
-footprint's mass including nothing but its own elements). Several removals add their α per
+(M_F, G_F the footprint's elements assembled alone; e_x a unit rigid translation, so m_F is the
+footprint's total mass). Several removals add their α per
 element; each element's total α must stay below 1 (no more material can be taken than is there).
 
 Definiteness (derived): the assembled M = (M − M_F) + M_F with both parts positive semidefinite
@@ -25,11 +25,13 @@ stiffness is; the model is the first-order kinetic-energy effect of taking mass 
 design and the FE re-solves use the same M(r), so the trim is exact for this model). The neglected
 term would change ω² of a mode φ by −α φᵀK_Fφ against the kept +α ω² φᵀM_Fφ (the mass term);
 for the n = 2 pair at a lip footprint of the clamped reference device (coarse mesh) the ratio
-φᵀK_Fφ / (ω² φᵀM_Fφ) is 0.08–0.10, i.e. the neglected stiffness term is ≈ 10 % of the kept one.
+φᵀK_Fφ / (ω² φᵀM_Fφ) is 0.08–0.10: a removal that took the footprint's stiffness away in
+proportion to its mass would change the result by ≈ 10 % (≈ 30 % for a thinning, bending ∝ h³).
 
 Footprint and mesh: the footprint is the mesh's elements at the site, so the removed material's
-extent follows the mesh; as the mesh is refined the model tends to the negative point mass, but
-stays definite for every r < m_F.
+extent follows the mesh; as the mesh is refined the footprint shrinks towards the site (the
+negative point mass's limit) and so does the largest removal it admits, m_F; M stays definite for
+every r < m_F.
 """
 from __future__ import annotations
 

@@ -408,8 +408,11 @@ def _residuals(fwd, meas, x):
     return r / sig, pred
 
 
-def calibrate(case, meas, parameters, *, x0=None, n_modes: int = 12, max_nfev: int = 40) -> Calibration:
-    """Bounded least squares of ``parameters`` to ``meas`` (module docstring)."""
+def calibrate(case, meas, parameters, *, x0=None, n_modes: int = 12, max_nfev: int = 40, tol: float = 1e-6) -> Calibration:
+    """Bounded least squares of ``parameters`` to ``meas`` (module docstring); ``tol`` is
+    least_squares' xtol = ftol = gtol: 1e-6 relative steps are far below the standard errors of
+    0.1 %-accurate data (the five-parameter bench: the values agree with tol = 1e-8 to 1e-6
+    relative, below 1e-3 standard errors, with 24 FE solves instead of 36)."""
     from scipy.optimize import least_squares
     t0 = time.perf_counter()
     fwd = Forward(case, meas, parameters, n_modes)
@@ -424,7 +427,7 @@ def calibrate(case, meas, parameters, *, x0=None, n_modes: int = 12, max_nfev: i
     r0, p0 = _residuals(fwd, meas, x_init)
     steps = np.array([1e-5 if PARAMETERS.get(n, ("fe",))[0] == "fe" else 1e-4 for n in fwd.names()])
     res = least_squares(lambda x: _residuals(fwd, meas, x)[0], x_init, bounds=(lo, hi), method="trf",
-                        x_scale="jac", diff_step=steps, max_nfev=max_nfev, xtol=1e-8, ftol=1e-8, gtol=1e-8)
+                        x_scale="jac", diff_step=steps, max_nfev=max_nfev, xtol=tol, ftol=tol, gtol=tol)
     r1, p1 = _residuals(fwd, meas, res.x)
     J = res.jac
     U, s, Vt = np.linalg.svd(J, full_matrices=False)

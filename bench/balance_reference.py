@@ -1,8 +1,8 @@
 """Balancing and identification measured on the base-disk reference device (cases/reference_vcg.toml,
 the embedded default; default mesh unless ``--quick``): the numbers of the compensation note.
 
-    python bench/balance_reference.py [--quick] [--only balance|sensitivity|experiment|lattice] [-o OUT.json]
-                                      [--figure PNG]
+    python bench/balance_reference.py [--quick] [--only balance|sensitivity|experiment|lattice|floor]
+                                      [--cases a,b,c,d] [-o OUT.json] [--figure PNG]
 
 * balance: imperfections (a) 1 mg at 15°, (b) plate 3 by 1° and 0.1 mm, (c) a 1 % 4th thickness
   harmonic at 10°, (d) all three; 16 lip sites; added mass and removal (material from the lip
@@ -14,8 +14,10 @@ the embedded default; default mesh unless ``--quick``): the numbers of the compe
 * experiment: the dissertation's §2.4.2 experiment (Figs. 2.5/2.6): (b) balanced at 16 sites,
   0.01 mg, Q = 1600; + 1.55 mg at 22.5°; drive → sense at the 90° and 45° pairs; identification
   from the "after" curves with 0.1 % noise; the figure (``--figure``).
-* lattice: the 0.01 mg floor at 16 sites against a second row of 16 sites 11.25° apart from
-  the first (32 lip sites: the split vector's site directions 4θ_s every 45° instead of 90°).
+* lattice: the 0.01 mg trim at a second row of 16 sites 11.25° from the first (32 lip sites:
+  the split vector's site directions 4θ_s every 45° instead of 90°).
+* floor: the first-order 0.01 mg floor at 16 sites by brute force on the FE site gradients
+  (independent of the MILP design), base-disk and clamped devices with (a).
 
 (b)/(d) use plate 3 (90°): with the 4th harmonic at 10° plate 2's flat narrows and a 1° shift no
 longer fits its clearance (the case loader refuses it). The machine may be shared: wall and CPU
@@ -80,9 +82,10 @@ def run_balance(label: str, extra: str, quick: bool, removal, resolution_mg: flo
             "total_mg": round(float(sum(abs(m) for m in res.masses_kg)) / MG, 6), "wall_s": wall, "cpu_s": cpu}
 
 
-def bench_balance(quick: bool) -> list:
+def bench_balance(quick: bool, cases=tuple(CASES)) -> list:
     out = []
-    for label, extra in CASES.items():
+    for label in cases:
+        extra = CASES[label]
         for removal in (False, "elements"):
             for res in (0.01, 0.0):
                 r = run_balance(label, extra, quick, removal, res)
@@ -145,30 +148,77 @@ def bench_experiment(quick: bool, figure: str | None) -> dict:
             "seconds": {"balance": t_bal, "experiment": t_exp, "identify": t_id}}
 
 
-def bench_lattice(quick: bool) -> list:
+def bench_lattice(quick: bool, cases=tuple(CASES)) -> list:
     from gyrofem.studies.balance import lip_sites, sites_at
     case = device("", quick)
     two_rows = sites_at(case, [s.theta_deg for s in lip_sites(case, 16)] + [s.theta_deg + 11.25 for s in lip_sites(case, 16)])
     out = []
-    for label, extra in CASES.items():
-        r = run_balance(label, extra, quick, False, 0.01, sites=two_rows)
+    for label in cases:
+        r = run_balance(label, CASES[label], quick, False, 0.01, sites=two_rows)
         r["layout"] = "32 lip sites (16 + 16 at +11.25°)"
         print(json.dumps(r), file=sys.stderr, flush=True)
         out.append(r)
     return out
 
 
+def bench_floor(quick: bool, label: str = "a", clamped: bool = False) -> dict:
+    """First-order 0.01 mg floor at 16 lip sites by brute force on the FE site gradients G (not the
+    MILP): per split component c, min over n ≥ 0 (≤ 400 quanta, at most two sites) of
+    |P_c + Σ n_i G_c,i| — with the sites of the one direction that reduces P_c ("coarse": as many
+    quanta as one site needs) and with the sites of both directions; cross terms neglected."""
+    import itertools
+
+    import numpy as np
+
+    from gyrofem.fem.case import load_case_text
+    from gyrofem.studies.balance import MG, case_with_trim, lip_sites, site_gradients
+    from gyrofem.studies.pair2 import solve_case
+    if clamped:
+        case = load_case_text((ROOT / "cases" / "reference_vcg_clamped.toml").read_text(encoding="utf-8") + CASES[label],
+                              "reference_vcg_clamped.toml")
+    else:
+        case = device(CASES[label], quick)
+    sites = lip_sites(case, 16)
+    _, trial = case_with_trim(case, sites, np.zeros(16))
+    mesh, model, _, _, st = solve_case(trial)
+    G = site_gradients(mesh, model, st, trial, sites) * 0.01 * MG * 1e3       # mHz per quantum
+    P = st.split_vector_hz * 1e3
+    group = np.round(np.degrees(np.arctan2(G[1], G[0])) % 360 / 90).astype(int) % 4    # +x, +y, −x, −y
+    n = np.arange(401)
+
+    def floor(c, groups):
+        cand = [k for k in range(16) if group[k] in groups]
+        best = abs(P[c])
+        for i, j in itertools.combinations_with_replacement(cand, 2):
+            v = np.abs(P[c] + n[:, None] * G[c, i] + (n[None, :] * G[c, j] if i != j else 0.0))
+            best = min(best, float(v.min()))
+        return best
+    reduce = [2 if P[0] > 0 else 0, 3 if P[1] > 0 else 1]
+    coarse = [floor(c, [reduce[c]]) for c in (0, 1)]
+    both = [floor(0, [0, 2]), floor(1, [1, 3])]
+    mag = np.linalg.norm(G, axis=0)
+    return {"device": case.source + f" ({label})", "split_mhz": float(np.hypot(*P)),
+            "step_per_quantum_mhz": [float(mag.min()), float(mag.max())],
+            "floor_one_direction_mhz": float(np.hypot(*coarse)), "floor_both_directions_mhz": float(np.hypot(*both))}
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="coarsest mesh (16 × 4, base 1 × 1)")
-    p.add_argument("--only", choices=("balance", "sensitivity", "experiment", "lattice"), default=None)
+    p.add_argument("--only", choices=("balance", "sensitivity", "experiment", "lattice", "floor"), default=None)
+    p.add_argument("--cases", default="a,b,c,d", help="imperfections for balance/lattice (default a,b,c,d)")
     p.add_argument("-o", "--output", default=None, help="write the JSON here too")
     p.add_argument("--figure", default=None, help="PNG of the experiment")
     a = p.parse_args()
     out = {"cpu_count": os.cpu_count(), "load_average_start": os.getloadavg(), "mesh": "quick" if a.quick else "default"}
     t = _clock()
-    for name, fn in (("sensitivity", lambda: bench_sensitivity(a.quick)), ("balance", lambda: bench_balance(a.quick)),
-                     ("experiment", lambda: bench_experiment(a.quick, a.figure)), ("lattice", lambda: bench_lattice(a.quick))):
+    cases = [c.strip() for c in a.cases.split(",") if c.strip()]
+    if any(c not in CASES for c in cases):
+        p.error(f"--cases: expected some of a,b,c,d, got {a.cases!r}")
+    for name, fn in (("sensitivity", lambda: bench_sensitivity(a.quick)), ("balance", lambda: bench_balance(a.quick, cases)),
+                     ("experiment", lambda: bench_experiment(a.quick, a.figure)),
+                     ("lattice", lambda: bench_lattice(a.quick, cases)),
+                     ("floor", lambda: [bench_floor(a.quick), bench_floor(a.quick, clamped=True)])):
         if a.only in (None, name):
             out[name] = fn()
     out["total_wall_cpu_s"] = _since(t)

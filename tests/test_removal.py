@@ -103,3 +103,19 @@ def test_removal_balance_nulls_the_split_within_three_resolves(label, extra):
     mf = np.array(res.settings["footprint_mass_per_site_kg"])
     assert np.all(-res.masses_kg <= 0.5 * mf + 1e-15)
     assert 'removal = "elements"' in res.trimmed_text
+
+
+def test_balance_cli_removal_writes_and_verifies(tmp_path):
+    """`gyrofem balance --removal`: material from the elements, written on every site, verified."""
+    import json
+
+    from gyrofem.cli.main import main
+    case = tmp_path / "a.toml"
+    case.write_text(coarse(extra=MASS_15).text, encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["balance", str(case), "-o", str(out), "--resolution-mg", "0", "--removal", "--json"]) == 0
+    doc = json.loads((out / "balance.json").read_text())
+    assert doc["verification"]["split_hz"] < 1e-3 and doc["fe_resolves"] <= 3
+    assert doc["settings"]["removal"] == "elements" and "definite" in doc["removal_model"]
+    assert all(m <= 0 for m in doc["masses_mg"])
+    assert (out / "trimmed.toml").read_text().count('removal = "elements"') == 16

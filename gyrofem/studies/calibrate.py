@@ -408,8 +408,11 @@ def _residuals(fwd, meas, x):
     return r / sig, pred
 
 
-def calibrate(case, meas, parameters, *, x0=None, n_modes: int = 12, max_nfev: int = 40) -> Calibration:
-    """Bounded least squares of ``parameters`` to ``meas`` (module docstring)."""
+def calibrate(case, meas, parameters, *, x0=None, n_modes: int = 12, max_nfev: int = 40, tol: float = 1e-6) -> Calibration:
+    """Bounded least squares of ``parameters`` to ``meas`` (module docstring); ``tol`` is
+    least_squares' xtol = ftol = gtol: 1e-6 relative steps are far below the standard errors of
+    0.1 %-accurate data (the five-parameter bench: the values agree with tol = 1e-8 to 1e-6
+    relative, below 1e-3 standard errors, with 24 FE solves instead of 36)."""
     from scipy.optimize import least_squares
     t0 = time.perf_counter()
     fwd = Forward(case, meas, parameters, n_modes)
@@ -424,7 +427,7 @@ def calibrate(case, meas, parameters, *, x0=None, n_modes: int = 12, max_nfev: i
     r0, p0 = _residuals(fwd, meas, x_init)
     steps = np.array([1e-5 if PARAMETERS.get(n, ("fe",))[0] == "fe" else 1e-4 for n in fwd.names()])
     res = least_squares(lambda x: _residuals(fwd, meas, x)[0], x_init, bounds=(lo, hi), method="trf",
-                        x_scale="jac", diff_step=steps, max_nfev=max_nfev, xtol=1e-8, ftol=1e-8, gtol=1e-8)
+                        x_scale="jac", diff_step=steps, max_nfev=max_nfev, xtol=tol, ftol=tol, gtol=tol)
     r1, p1 = _residuals(fwd, meas, res.x)
     J = res.jac
     U, s, Vt = np.linalg.svd(J, full_matrices=False)
@@ -492,7 +495,7 @@ def synthetic(truth_case, template, noise: float = 1e-3, seed: int = 1, n_modes:
     coarsest test mesh 36 elements around instead of 48: a 0.31 Hz mesh-induced split with no mass,
     and a 0.7 mg mass's split-vector change 5.2 Hz against 4.0 Hz interpolated on 48 elements),
     a discretization jump that no parameter of the fit represents. Other point masses (on the wall,
-    or not at mid-surface) stay in the mesh."""
+    not at mid-surface, or removals from the elements) stay in the mesh."""
     from gyrofem.studies.measured import Measurements, Quantity
     if masses not in ("interpolated", "meshed"):
         raise GyrofemInputError(f"synthetic: masses must be 'interpolated' or 'meshed', got {masses!r}")
@@ -500,7 +503,7 @@ def synthetic(truth_case, template, noise: float = 1e-3, seed: int = 1, n_modes:
     if masses == "interpolated" and truth_case.imperfections.point_masses:
         keep = []
         for pm in truth_case.imperfections.point_masses:
-            if pm.location == "lip" and pm.surface == "mid":
+            if pm.location == "lip" and pm.surface == "mid" and getattr(pm, "removal", "point") == "point":
                 fixed.append((pm.mass, pm.theta))
             else:
                 keep.append(pm)

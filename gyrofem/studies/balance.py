@@ -11,7 +11,8 @@ derivation is in gyrofem.studies.pair2). Iteration k, with trims m⁽ᵏ⁾ and 
         ‖P⁽ᵏ⁾ + G⁽ᵏ⁾(m⁽ᵏ⁺¹⁾ − m⁽ᵏ⁾)‖₁  (+ w Σ‖harmonic h of all point masses‖₁)  + ε Σ|m|
 
 (a mixed-integer linear programme, scipy.optimize.milp; ε makes the least total trim win among
-equal residuals), then re-solve the FE model with m⁽ᵏ⁺¹⁾. The goal "null" drives both components
+equal residuals, and among equal trims the lowest site index — a symmetric device's sites 90°/n
+apart act alike on the pair, so the choice must not follow round-off), then re-solve the FE model with m⁽ᵏ⁺¹⁾. The goal "null" drives both components
 of P to zero (degenerate pair: no split, so no axes to misalign); "align" drives only the
 sin 2nθ component to zero, leaving the split with its axes on the electrodes (θ_ω = 0 or 90°/n).
 
@@ -231,7 +232,11 @@ def design_trim(P: np.ndarray, G: np.ndarray, current: np.ndarray, *, resolution
     # variables: counts n (S), split slacks r⁺, r⁻ (nr each) [Hz], harmonic slacks (nh each) [quanta]
     sign = 1.0 if np.all(lower >= 0) else -1.0          # Σ|m| = sign Σ m (all trims of one sign)
     nd = 0 if reference is None else S
-    c = np.concatenate([sign * eps * np.ones(S), np.ones(2 * nr), (scale * unit) * np.ones(2 * nh),
+    # ties between sites of equal sensitivity (on a symmetric device, sites 90°/n apart act alike on
+    # the pair) go to the lowest site index: without it the optimiser's choice among them follows
+    # round-off (the arbitrary basis of a degenerate pair), so the same input could give another trim
+    tie = 1.0 + 1e-3 * np.arange(S) / S
+    c = np.concatenate([sign * eps * tie, np.ones(2 * nr), (scale * unit) * np.ones(2 * nh),
                         (change_cost * scale * unit) * np.ones(2 * nd)])
     Aeq = np.zeros((nr + nh + nd, S + 2 * nr + 2 * nh + 2 * nd))
     beq = np.zeros(nr + nh + nd)

@@ -362,7 +362,14 @@ def _eigensolve(K, M, request, sigma, operator, update, seed, tol, cluster_rtol,
                 return 0            # K + |σ|M positive definite for σ → −∞: no eigenvalue below
             # DOFs without mass (piezo potentials kept as unknowns: a negative-definite block of the
             # saddle matrix) give K − σM negative pivots at every σ; count them at σ = −scale, where
-            # the mechanical part is positive definite, so band counts are differences as usual
+            # the mechanical part is positive definite, so band counts are differences as usual.
+            # A negative shift of the operator counts the same without a factorization: with the
+            # potentials condensed, K_c = K_mm + L K_ii⁻¹ Lᵀ is positive semi-definite, so no
+            # eigenvalue lies below σ < 0 (a negative one, an unstable structure, would be found
+            # by Lanczos and not counted: EigenCountError, never a silent short list)
+            if op.sigma < 0 and op.count_below is not None:
+                counts.setdefault(e, op.count_below)
+                return counts[e]
             e = -scale
         if e not in counts:
             nonlocal factorizations

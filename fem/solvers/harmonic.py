@@ -199,7 +199,16 @@ class RitzModel:
 def ritz_model(model: FEModel, n_modes: int = 20, around_hz: float = 0.0, extra: np.ndarray | None = None,
                modes=None) -> RitzModel:
     """Modal basis (all nets shorted) plus static correction (K + σ₀M)⁻¹Θ (and of ``extra`` loads),
-    σ₀ = (0.2π·around_hz)² (zero for around_hz = 0: the plain static correction K⁻¹Θ)."""
+    σ₀ = (0.2π·around_hz)² (zero for around_hz = 0: the plain static correction K⁻¹Θ).
+
+    BLAS on one thread (the tall-skinny products BᵀMB: OpenBLAS threads spin on a loaded 2-core
+    machine, measured 2.8 s instead of ~0.1 s in ``gyrofem run``)."""
+    from gyrofem.fem.elements.shell import single_thread_blas
+    with single_thread_blas():
+        return _ritz_model(model, n_modes, around_hz, extra, modes)
+
+
+def _ritz_model(model, n_modes, around_hz, extra, modes) -> RitzModel:
     loads = model.theta if extra is None else np.hstack([model.theta, extra])
     if modes is not None and getattr(modes, "factor", None) is not None:
         # reuse a computed mode set and its factorization (K_c − σM, σ ≤ 0 small): no new solve

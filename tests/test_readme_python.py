@@ -10,7 +10,9 @@ and lies below the ring limit 2/(n²+1) = 0.4 (Bryan 1890), and FTR's zero-rate 
 closed form of a damping asymmetry (validation/REFERENCES.md §5, Lynch 1995):
 Ω₀ = Δ(1/τ) sin(2nθ_τ)/(2nk) with the reduced model's own τ₁, τ₂, θ_τ and k (within 1 %). The
 ideal device's reduced model carries a split of a few mHz (3e-7 relative, below the 1e-6 at which
-a pair is reported degenerate: the reduction's resolution, not an imperfection) and the modal
+a pair is reported degenerate): the electrical conditions', not the reduction's — sense nets open
+and drive nets shorted are symmetric under the half turn and the mirror about 22.5° only, which
+enforce no degeneracy (all nets open or all shorted: 6e-13; tests/test_reduce_fe.py) — and the modal
 damping c_i = ω_i/Q (fem/damping.py) turns it into τ₁ ≠ τ₂ in the same ratio; the check is that
 the control analysis turns whatever Δ(1/τ) the model has into Lynch's offset.
 """

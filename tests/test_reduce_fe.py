@@ -218,3 +218,36 @@ def test_reduction_reuses_the_modal_factorization(device, monkeypatch):
     K_open = stiffness_with_conditions(model, {name: "open" for name in model.net_names})
     with pytest.raises(GyrofemInputError, match="modes= was not solved on this model's stiffness"):
         two_mode(model, modes=solve_modes(model.M, K_open, 8))
+
+
+def test_ideal_device_split_with_open_sense_nets_is_the_electrical_conditions_symmetry():
+    """The ideal 8-ceramic device's reduced model (sense nets open, drive nets shorted) carries a
+    split of ~3e-7 relative although its FE pair with all nets shorted is degenerate: the
+    conditions, not the reduction. Ceramics k at 45°(k − 1); the open set {0°, 180°, 45°, 225°}
+    is mapped onto itself by the half turn and the mirror about 22.5° only (not by the 45° turn,
+    which maps a sense net onto a drive net): a group whose irreducible representations are all
+    one-dimensional, so no degeneracy is enforced; the mirror exchanges x = cos 2θ and y = sin 2θ,
+    so the split modes are (x ± y)/√2, axes at ±22.5°. Every net open or every net shorted keeps
+    the 8-fold symmetry and the pair degenerate. Independent of the reduction: the full FE
+    eigen-solves of K + Θ_o C_oo⁻¹ Θ_oᵀ for the three sets; the reduced split equals the sense-open
+    FE split to 1e-9 relative (the reduced stiffness carries those eigenvalues)."""
+    from gyrofem.fem.reduction.two_mode import two_mode
+    from gyrofem.fem.solvers.eigen import Lowest, LowRankUpdate, eigensolve
+    ideal = _model(None)
+    idx = {name: i for i, name in enumerate(ideal.net_names)}
+    red = two_mode(ideal, damping={"quality_factor": Q_FACTOR})
+    f_red = red.meta["pair_frequencies_hz"]
+
+    def n2_pair(open_nets):
+        o = [idx[name] for name in open_nets]
+        upd = LowRankUpdate(ideal.theta[:, o], ideal.capacitance[np.ix_(o, o)]) if o else None
+        f = eigensolve(ideal.K, ideal.M, Lowest(8), update=upd).frequencies_hz
+        return np.sort(f[np.argsort(np.abs(f - np.mean(f_red)), kind="stable")[:2]])   # the n = 2 pair
+    sense = [n for n, r in ideal.net_roles.items() if r.endswith("sense")]
+    shorted, all_open, sense_open = n2_pair([]), n2_pair(list(ideal.net_names)), n2_pair(sense)
+    rel = lambda f: (f[1] - f[0]) / f[0]  # noqa: E731
+    assert rel(shorted) < 1e-10 and rel(all_open) < 1e-10
+    assert rel(sense_open) > 1e3 * max(rel(shorted), rel(all_open))
+    assert np.allclose(f_red, sense_open, rtol=1e-9, atol=0)
+    angle = red.generic_gyro_parameters()["mode_angle_deg"]
+    assert abs(abs(angle) - 22.5) < 1e-3

@@ -11,7 +11,7 @@ degrees where a name ends in ``_deg``. Example (the README's Python section runs
     dev = gyrofem.build(case)                           # mesh + coupled FE model
     result = gyrofem.modes(dev)
     print(result.pair.frequencies_hz, result.pair.bryan_factor)
-    reduced = gyrofem.reduce(dev)                       # two-mode reduced model
+    reduced = gyrofem.reduce(dev, modal=result)         # two-mode reduced model (reusing its factorization)
     ftr = gyrofem.control(reduced, "ftr")               # force-to-rebalance offset and scale factor
     print(ftr.zero_rate_offset_deg_per_s, ftr.scale_factor, ftr.output_unit)
 

@@ -1,6 +1,6 @@
 """Eigen-solver benchmark: cost of the Sturm-checked solve against one factorization, peak memory.
 
-    python bench/eigen.py                      # clamped device at about 10k, 34k, 79k, 149k, 200k DOFs
+    python bench/eigen.py                      # clamped device at about 10k, 34k, 79k, 149k, 205k DOFs
     python bench/eigen.py --sizes 40x12 --pair # one size (elements around x along), with pair + Bryan
     python bench/eigen.py --repeat 3 --below-hz 2e5 --case cases/reference_vcg.toml
 
@@ -37,7 +37,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-SIZES = ["24x8", "56x20", "96x30", "136x42", "160x50"]   # ≈ 10k, 34k, 79k, 149k, 200k DOFs (clamped device)
+SIZES = ["24x8", "56x20", "96x30", "136x42", "176x50"]   # ≈ 10k, 34k, 79k, 149k, 205k DOFs (clamped device)
 
 
 def _clock():

@@ -8,9 +8,10 @@ Each run is its own process (fresh imports, like the command line): ``run_case``
 ``fem.progress.stage`` recorded (wall and CPU seconds, nested stages listed under their parent),
 the process' total wall and CPU time from its start (imports included), its peak resident
 memory, and the target of the issue: the whole run against ``modal solve + I/O`` (the modal
-solve and pair, writing the mode shapes / pair plot, the result files). The first run warms the
-cache if it is cold (its time is then reported but not used). The machine may be shared: the load
-average is printed; compare CPU times.
+solve and pair, writing the mode shapes / pair plot, the admittance files and the reduced model).
+``--repeat N`` runs N + 1 processes: the first is not counted (it warms the base superelement
+cache and the file cache). The machine may be shared: the load average is printed; compare CPU
+times.
 """
 from __future__ import annotations
 
@@ -115,7 +116,7 @@ def main(argv=None) -> int:
               f"ratio {r['ratio_wall']} wall, {r['ratio_cpu']} CPU; peak {r['peak_rss_mb']:.0f} MB; "
               f"load {r['load_average'][0]:.2f}")
     last = runs[-1]
-    print(f"stages of the last run (wall / CPU s):")
+    print("stages of the last run (wall / CPU s):")
     for s in last["stages"]:
         print(f"  {'  ' * s['depth']}{s['stage'][:90]:<{92 - 2 * s['depth']}} {s['wall_s']:7.3f} {s['cpu_s']:7.3f}")
     return 0

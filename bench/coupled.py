@@ -295,32 +295,77 @@ def run_case(path, out: Path, points: int, check: int = 3, repeat: int = 1, n_mo
     return rec
 
 
-BASE_SEQUENCE = ((2, 3), (3, 4), (4, 6), (5, 8))   # (base_radial_elements, disk_axial_elements)
+#: base mesh keys of the convergence study (meshes/base.py): the directions refined one at a time
+BASE_KEYS = ("base_radial_elements", "disk_axial_elements", "stem_axial_elements", "stem_radial_elements",
+             "corner_radial_elements")
+#: rows (name, {key: value}) of the default study: the case's mesh, each direction refined alone,
+#: then all directions together (×1.5, ×2 of every count)
+BASE_SEQUENCE = None
 
 
-def base_convergence(path, sequence=BASE_SEQUENCE, n_modes: int = 16) -> list[dict]:
-    """n = 2 frequency and Bryan factor of the case for each base density of ``sequence`` (the
-    stem and the wall grid as in the case), with the relative change from the previous row."""
+def device_modes(ms) -> dict:
+    """The reference device's lowest n = 1 rocking pair (mean), the n = 2 pair's neighbours are in
+    the PairResult; the lowest torsion mode (n = 0 with < 10 % radial motion) [Hz]."""
+    f = np.asarray(ms.frequencies_hz)
+    n1 = [k for k, c in enumerate(ms.classes) if c.n == 1][:2]
+    tor = [k for k, c in enumerate(ms.classes) if c.n == 0 and c.radial_fraction < 0.1][:1]
+    return {"n1_hz": float(np.mean(f[n1])) if len(n1) == 2 else None,
+            "torsion_hz": float(f[tor[0]]) if tor else None}
+
+
+def _peak_rss_gb() -> float:
+    import resource
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+
+
+def base_convergence(path, sequence=None, n_modes: int = 16, model: str = "solid",
+                     rigid_ring: bool = True) -> list[dict]:
+    """n = 1, n = 2 (and its Bryan factor) and torsion of the case for each base mesh of
+    ``sequence`` ((name, {mesh key: value}) rows applied over the case's mesh; default: the case's
+    mesh, each direction of ``BASE_KEYS`` doubled alone, then all together ×1.5 and ×2), the wall
+    grid as in the case. ``model``: "solid" (the full base, no generation pass: the cheaper path
+    when every row is a new base mesh) or "superelement". Per row: DOFs, wall and CPU s, peak RSS of
+    the process so far [GB]."""
     from dataclasses import replace
+    from gyrofem.fem.assembly.assemble import assemble
     from gyrofem.fem.case import load_case
+    from gyrofem import meshes
+    from gyrofem.fem.solvers.harmonic import mode_geometry
     case = load_case(path)
+    case = replace(case, base=replace(case.base, model=model))
+    m0 = {k: getattr(case.mesh, k) for k in BASE_KEYS}
+    if sequence is None:
+        sequence = [("case", {})] + [(f"{k} x2", {k: max(2 * m0[k], 1)}) for k in BASE_KEYS]
+        sequence += [(f"all x{r:g}", {k: max(int(round(r * m0[k])), 1) for k in BASE_KEYS}) for r in (1.5, 2.0)]
     rows = []
-    for n_r, n_z in sequence:
-        c = replace(case, mesh=replace(case.mesh, base_radial_elements=n_r, disk_axial_elements=n_z))
-        _, model, pair, _, _, info = coupled_solve(c, n_modes)
-        row = {"base_radial_elements": n_r, "disk_axial_elements": n_z, "dofs": int(model.ndof),
-               "dofs_split": dof_split(model), "n2_hz": float(np.mean(pair.frequencies_hz)),
-               "bryan_factor": float(pair.bryan_factor), "wall_s": info["total_wall_s"], "cpu_s": info["total_cpu_s"]}
-        if rows:
-            row["change_f"] = row["n2_hz"] / rows[-1]["n2_hz"] - 1
-            row["change_bryan"] = row["bryan_factor"] / rows[-1]["bryan_factor"] - 1
+    for name, over in sequence:
+        c = replace(case, mesh=replace(case.mesh, **over))
+        t = _clock()
+        model_ = assemble(meshes.build(c), c, foot_rigid_ring=rigid_ring)
+        timer = _Timer()
+        pair, ms, info = pair_solve(model_.M, model_.K, model_.G, mode_geometry(model_), n_modes, timer)
+        w, cpu = _clock()
+        row = {"name": name, **{k: getattr(c.mesh, k) for k in BASE_KEYS}, "dofs": int(model_.ndof),
+               "n2_hz": float(np.mean(pair.frequencies_hz)), "bryan_factor": float(pair.bryan_factor),
+               **device_modes(ms), "wall_s": w - t[0], "cpu_s": cpu - t[1], "peak_rss_gb": _peak_rss_gb(),
+               "factor_fill": info["factor_fill"]}
         rows.append(row)
-        print(f"  base {n_r} x {n_z}: {row['dofs']} DOFs, n = 2 {row['n2_hz']:.2f} Hz"
-              + (f" ({100 * row['change_f']:+.3f} %)" if "change_f" in row else "")
-              + f", Bryan {row['bryan_factor']:.5f}"
-              + (f" ({100 * row['change_bryan']:+.3f} %)" if "change_bryan" in row else "")
-              + f"; {row['wall_s']:.1f} s wall, {row['cpu_s']:.1f} s CPU", flush=True)
+        print(f"  {name:28s} {row['dofs']:7d} DOFs  n=2 {row['n2_hz']:.2f}  n=1 {row['n1_hz']:.2f}  torsion "
+              f"{row['torsion_hz']:.2f} Hz  Bryan {row['bryan_factor']:.6f}; {row['wall_s']:.1f} s wall, "
+              f"{row['cpu_s']:.1f} s CPU, peak {row['peak_rss_gb']:.2f} GB", flush=True)
+        del model_, ms, pair
     return rows
+
+
+def richardson(f1: float, f2: float, f3: float, ratio: float = 2.0) -> dict:
+    """Richardson extrapolation of three results on meshes refined by ``ratio`` each time
+    (f1 coarsest): observed order p = ln((f1 − f2)/(f2 − f3))/ln(ratio) and the limit
+    f3 + (f3 − f2)/(ratio^p − 1). None where the differences do not decrease monotonically."""
+    d1, d2 = f1 - f2, f2 - f3
+    if d1 == 0 or d2 == 0 or d1 * d2 < 0 or abs(d2) >= abs(d1):
+        return {"order": None, "limit": None}
+    p = float(np.log(d1 / d2) / np.log(ratio))
+    return {"order": p, "limit": float(f3 + (f3 - f2) / (ratio ** p - 1.0))}
 
 
 def imperfection_sequence(path, runs: int = 10, n_modes: int = 16, repeat: int = 2) -> dict:
@@ -422,7 +467,9 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=1, help="coupled and shell-only solves, alternately; fastest counts")
     ap.add_argument("--modes", type=int, default=16, help="modes computed on both sides")
     ap.add_argument("--base-convergence", action="store_true",
-                    help="only the n = 2 pair vs the base density (meshes/base.py grading) for the first case")
+                    help="only n = 1, n = 2 and torsion vs the base mesh (meshes/base.py), every direction, for the first case")
+    ap.add_argument("--base-model", default="solid", choices=("solid", "superelement"),
+                    help="base model of the convergence study (solid: no generation pass per mesh)")
     ap.add_argument("--imperfection-sequence", action="store_true",
                     help="only: ten imperfect walls (point masses, thickness harmonics) on one base design of the "
                          "first case: generation passes, cache files, warm coupled solve vs the perfect device's")
@@ -434,7 +481,7 @@ def main(argv=None):
         (out / "imperfection_sequence.json").write_text(json.dumps(rec, indent=1, default=float))
         return rec
     if a.base_convergence:
-        rows = base_convergence(a.cases[0], n_modes=a.modes)
+        rows = base_convergence(a.cases[0], n_modes=a.modes, model=a.base_model)
         (out / "base_convergence.json").write_text(json.dumps(rows, indent=1, default=float))
         return rows
     records = []

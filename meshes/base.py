@@ -61,7 +61,7 @@ import numpy as np
 
 from gyrofem.fem.case import Case
 from gyrofem.meshes.lattice import HEX27_FACES, QUAD9_OFFSETS
-from gyrofem.meshes.layout import Grid
+from gyrofem.meshes.layout import Grid, foot_stub
 from gyrofem.meshes.types import FootTie, ShellMesh, SolidPart, TieSet
 
 #: quad9 node positions in a unit cell, (u, v) ∈ {0, ½, 1}², VTK order
@@ -72,12 +72,19 @@ _Q9_UV = QUAD9_OFFSETS / 2.0
 #: rings from the wall inwards (1 = uniform; see the module docstring for the convergence study)
 DISK_GRADING = 1.5
 RING_GRADING = 1.5
+#: growth ratio of the stem's layers and rings and of the disk's rings from the stem/disk corner
+#: (r = r_s, z = -t_d; a re-entrant corner, stress singular), and the span of the disk's corner
+#: rings outside r_s as a fraction of (inner wall radius − r_s)
+CORNER_GRADING = 1.5
+CORNER_SPAN = 0.15
 
 
-def _graded_levels(n: int, ratio: float) -> np.ndarray:
-    """2n + 1 node levels s ∈ [0, 1] of n elements growing by ``ratio`` from s = 0, with every
-    element's mid-node at its midpoint (straight-sided quadratic elements)."""
-    h = float(ratio) ** np.arange(n)
+def _graded_levels(n: int, ratio: float, both: bool = False) -> np.ndarray:
+    """2n + 1 node levels s ∈ [0, 1] of n elements growing by ``ratio`` from s = 0 (``both``:
+    from s = 0 and from s = 1 towards the middle), with every element's mid-node at its midpoint
+    (straight-sided quadratic elements)."""
+    i = np.arange(n)
+    h = float(ratio) ** (np.minimum(i, n - 1 - i) if both else i)
     edges = np.concatenate([[0.0], np.cumsum(h) / h.sum()])
     levels = np.empty(2 * n + 1)
     levels[0::2] = edges
@@ -134,15 +141,23 @@ def _section(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray):
     m01, m30 = 0.5 * (O + c1), 0.5 * (c3 + O)
     centre = 0.5 * (m01 + m12 + m23 + m30) - 0.25 * (O + c1 + c2 + c3)
     quads = [np.stack([O, c1, c2, c3, m01, m12, m23, m30, centre], axis=1)]
-    # --- ring r_c -> r_s on the coarse lattice (N3 elements around)
-    circle = rs * np.stack([np.cos(coarse_phi), np.sin(coarse_phi)], axis=1)
-    levels = np.stack([rim, 0.5 * (rim + circle), circle])                              # (3, 2 N3, 2)
+    # --- rings r_c -> r_s on the coarse lattice (N3 elements around), finest next to the
+    # stem/disk corner at r_s; then rings r_s -> r_a on the same lattice, finest next to r_s
+    unit = np.stack([np.cos(coarse_phi), np.sin(coarse_phi)], axis=1)
+    ns, nc = case.mesh.stem_radial_elements, case.mesh.corner_radial_elements
+    radius = r_c + (rs - r_c) * (1.0 - _graded_levels(ns, CORNER_GRADING)[::-1])
+    levels = radius[:, None, None] * unit[None]                                         # (2 ns + 1, 2 N3, 2)
     quads.append(_lattice_quads(levels[..., 0], levels[..., 1], periodic=True))
     n_stem = sum(len(qd) for qd in quads)
-    # --- 3:1 transition r_s -> r_t (logical corners (r, ι))
-    r_m = 0.5 * (rs + r_t)
+    r_a = rs + CORNER_SPAN * (r_in.min() - rs) if nc else rs
+    if nc:
+        radius = rs + (r_a - rs) * _graded_levels(nc, CORNER_GRADING)
+        levels = radius[:, None, None] * unit[None]
+        quads.append(_lattice_quads(levels[..., 0], levels[..., 1], periodic=True))
+    # --- 3:1 transition r_a -> r_t (logical corners (r, ι))
+    r_m = 0.5 * (r_a + r_t)
     i0 = 6.0 * np.arange(N3)
-    T0, T1 = np.stack([np.full(N3, rs), i0], 1), np.stack([np.full(N3, rs), i0 + 6], 1)
+    T0, T1 = np.stack([np.full(N3, r_a), i0], 1), np.stack([np.full(N3, r_a), i0 + 6], 1)
     B = [np.stack([np.full(N3, r_t), i0 + 2 * k], 1) for k in range(4)]
     P1, P2 = np.stack([np.full(N3, r_m), i0 + 2], 1), np.stack([np.full(N3, r_m), i0 + 4], 1)
     # corner order (radial first, then angular) keeps e_r × e_θ = +z
@@ -196,9 +211,11 @@ def _merge(points: np.ndarray, tol: float):
     return rank[label], points[first[order]]
 
 
-def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray):
+def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray, stub=(0, 0.0)):
     """The "base" SolidPart on the wall ring (``_section``), the (2N, 3) top-face nodes of the
-    ring's lattice lines (inner, mid, outer), the ring's (N, 9) top faces and the element tags."""
+    ring's lattice lines (inner, mid, outer), the ring's (N, 9) top faces and the element tags.
+    ``stub = (layers, height)``: the wall ring extruded from z = 0 to the height in that many
+    hexahedron27 layers (graded from z = 0), so the ring's top face — the tie's — is the stub's."""
     b = case.base
     quads, stem_quad, wall = _section(case, bottom, mid, top)
     N = len(mid) // 2
@@ -206,20 +223,24 @@ def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray)
     ids2d, pts2d = _merge(quads.reshape(-1, 2), 1e-9 * scale)
     conn2d = ids2d.reshape(-1, 9)
     nsz, ndz = case.mesh.stem_axial_elements, case.mesh.disk_axial_elements
-    z = np.concatenate([-b.disk_thickness - b.stem_length + b.stem_length * np.arange(2 * nsz) / (2 * nsz),
-                        -b.disk_thickness * _graded_levels(ndz, DISK_GRADING)[::-1]])
+    nst, h_stub = stub
+    z_stem = -b.disk_thickness - b.stem_length * _graded_levels(nsz, CORNER_GRADING)   # corner first
+    z = np.concatenate([z_stem[::-1][:-1], -b.disk_thickness * _graded_levels(ndz, DISK_GRADING, both=True)[::-1],
+                        h_stub * _graded_levels(nst, CORNER_GRADING)[1:] if nst else []])
     K = z.size
+    ring_quad = np.arange(len(conn2d)) >= len(conn2d) - N      # the wall ring is the section's last N quads
     # hexahedron27 from a quad9 (corners c, mid-edges m, centre 8) and z-levels 2k, 2k+1, 2k+2
     quad_of_hex = [0, 1, 2, 3, 0, 1, 2, 3, 4, 5, 6, 7, 4, 5, 6, 7, 0, 1, 2, 3, 7, 5, 4, 6, 8, 8, 8]
     level_of_hex = [0] * 4 + [2] * 4 + [0] * 4 + [2] * 4 + [1] * 4 + [1, 1, 1, 1, 0, 2, 1]
-    elements, in_disk = [], []
-    for k in range(nsz + ndz):
-        quads_k = np.arange(len(conn2d)) if k >= nsz else np.flatnonzero(stem_quad)
+    elements, layer = [], []
+    for k in range(nsz + ndz + nst):
+        sel = stem_quad if k < nsz else (ring_quad if k >= nsz + ndz else np.ones(len(conn2d), bool))
+        quads_k = np.flatnonzero(sel)
         lev = 2 * k + np.array(level_of_hex)
         elements.append(conn2d[quads_k][:, quad_of_hex] * K + lev[None, :])
-        in_disk.append(np.full(len(quads_k), k >= nsz))
+        layer.append(np.full(len(quads_k), 0 if k < nsz else (2 if k >= nsz + ndz else 1)))
     elements = np.concatenate(elements)
-    in_disk = np.concatenate(in_disk)
+    layer = np.concatenate(layer)
     used, compact = np.unique(elements, return_inverse=True)
     elements = compact.reshape(elements.shape)
     points = np.column_stack([pts2d[used // K], z[used % K]])
@@ -227,8 +248,11 @@ def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray)
     remap[used] = np.arange(used.size)
     first = np.arange(len(elements)) < np.count_nonzero(stem_quad)        # stem elements at k = 0
     clamp = elements[first][:, HEX27_FACES["z-"]]
-    top_layer = np.arange(len(elements)) >= len(elements) - len(conn2d)
-    top_faces = elements[top_layer][:, HEX27_FACES["z+"]]
+    # the top surface: the disk's top layer outside the wall ring, and the ring's (the stub's) top
+    n_top_disk = np.cumsum(layer == 1)[-1]
+    disk_top = np.flatnonzero(layer == 1)[n_top_disk - len(conn2d):]
+    ring_top = np.flatnonzero(layer == 2)[-N:] if nst else disk_top[-N:]
+    top_faces = np.concatenate([elements[disk_top[:-N]][:, HEX27_FACES["z+"]], elements[ring_top][:, HEX27_FACES["z+"]]])
     part = SolidPart(name="base", points=points, elements=elements, material=b.material,
                      face_sets={"clamp": clamp, "top": top_faces},
                      node_sets={"clamp": np.unique(clamp), "top": np.unique(top_faces)})
@@ -243,7 +267,9 @@ def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray)
     ring = np.stack(ring, axis=1)
     ring_faces = top_faces[-N:]                    # the wall ring is the section's last N quads
     assert np.isin(ring_faces, ring).all()
-    tags = {"disk": np.flatnonzero(in_disk), "stem": np.flatnonzero(~in_disk)}
+    tags = {"disk": np.flatnonzero(layer == 1), "stem": np.flatnonzero(layer == 0)}
+    if nst:
+        tags["stub"] = np.flatnonzero(layer == 2)
     return part, ring, ring_faces, tags
 
 
@@ -254,7 +280,7 @@ def build_base(case: Case, shell: ShellMesh, grid: Grid):
     ``[base] model = "solid"``."""
     base_nodes = shell.node_sets["base_edge"]
     part, ring, _, tags = _base_part(case, shell.bottom[base_nodes, :2], shell.mid[base_nodes, :2],
-                                     shell.top[base_nodes, :2])
+                                     shell.top[base_nodes, :2], foot_stub(case))
     tie = TieSet(name="tie_base", solid_part="base", solid_nodes=ring.T.ravel(),
                  shell_nodes=np.tile(base_nodes, 3), zeta=np.repeat([-1.0, 0.0, 1.0], base_nodes.size))
     return part, tie, tags
@@ -300,7 +326,7 @@ def own_foot(case: Case):
     from gyrofem.meshes.wall import surface_points
     nom, patches, grid = nominal_grid(case)
     theta = grid.theta
-    top, bottom = surface_points(nom, patches, theta, np.zeros_like(theta))
+    top, bottom = surface_points(nom, patches, theta, np.full_like(theta, foot_stub(case)[1]))
     return bottom, 0.5 * (top + bottom), top
 
 
@@ -309,7 +335,7 @@ def build_own_base(case: Case, shell: ShellMesh):
     the wall), its :class:`FootTie` to the shell's foot (non-conforming; fem/assembly/assemble.py) and its
     element tags. Used by ``[base] model = "superelement"``."""
     bottom, mid, top = own_foot(case)
-    part, ring, faces, tags = _base_part(case, bottom[:, :2], mid[:, :2], top[:, :2])
+    part, ring, faces, tags = _base_part(case, bottom[:, :2], mid[:, :2], top[:, :2], foot_stub(case))
     theta = np.arctan2(mid[:, 1], mid[:, 0])
     tie = FootTie(name="tie_base", solid_part="base", ring_nodes=ring, line_theta=theta,
                   line_thickness=np.linalg.norm(top - bottom, axis=1), faces=faces,

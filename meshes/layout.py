@@ -309,14 +309,17 @@ class Grid:
     #: into ``theta`` up to z = ``foot_blend_z`` (below every patch and point mass)
     theta_foot: np.ndarray | None = None
     foot_blend_z: float = 0.0
+    #: height of the shell's foot: 0, or the top of a solid wall stub in the base
+    #: (``foot_stub``); the lattice below it is not meshed as shell, and ``theta_foot`` holds there
+    foot_z: float = 0.0
 
     def node_theta(self, z) -> np.ndarray:
         """(2 N_θ, len(z)) θ of the lattice nodes at heights ``z``."""
         z = np.atleast_1d(np.asarray(z, float))
         th = np.broadcast_to(self.theta[:, None], (self.theta.size, z.size)).copy()
-        if self.theta_foot is None or self.foot_blend_z <= 0:
+        if self.theta_foot is None or self.foot_blend_z <= self.foot_z:
             return th
-        w = np.clip(z / self.foot_blend_z, 0.0, 1.0)
+        w = np.clip((z - self.foot_z) / (self.foot_blend_z - self.foot_z), 0.0, 1.0)
         blended = self.theta_foot[:, None] + w[None, :] * (self.theta - self.theta_foot)[:, None]
         return np.where(w[None, :] >= 1.0, th, blended)
 
@@ -392,7 +395,7 @@ def build_grid(case: Case, patches: tuple, multiple_of: int = 1, like: Grid | No
     spec = case.mesh
     pinch_theta, pinch_z = _pinch_breaks(case, patches)
     # ---- z
-    zb = [0.0, cyl.length]
+    zb = [0.0, cyl.length, foot_stub(case)[1]]
     for p in patches:
         zb += [p.z_min, p.z_max]
     zb += [m.z for m in case.imperfections.point_masses]
@@ -422,7 +425,7 @@ def build_grid(case: Case, patches: tuple, multiple_of: int = 1, like: Grid | No
             j0 = int(np.flatnonzero(np.isclose(z_starts, p.z_min, atol=1e-12, rtol=0))[0]) if p.z_min > 1e-12 else 0
             j1 = int(np.flatnonzero(np.isclose(z_ends, p.z_max, atol=1e-12, rtol=0))[0])
             patch_z.append((int(z_start_index[j0]), int(z_counts[j0:j1 + 1].sum())))
-        return Grid(np.zeros(0), z, (), tuple(patch_z))
+        return Grid(np.zeros(0), z, (), tuple(patch_z), foot_z=foot_stub(case)[1])
     # ---- θ
     breaks = [] if (patches or case.imperfections.point_masses) else [0.0]
     for p in patches:
@@ -502,7 +505,17 @@ def build_grid(case: Case, patches: tuple, multiple_of: int = 1, like: Grid | No
     if fixed_counts and like.theta.size == theta.size and np.abs(like.theta - theta).max() > 0:
         foot = np.asarray(like.theta, float)        # the foot stays on the base's lattice lines
     return Grid(theta, z, tuple(patch_theta), tuple(patch_z), tuple(int(c) for c in counts), foot,
-                _foot_blend_z(case, patches) if foot is not None else 0.0)
+                _foot_blend_z(case, patches) if foot is not None else 0.0, foot_stub(case)[1])
+
+
+def foot_stub(case: Case) -> tuple:
+    """(layers, height [m]) of the solid wall stub in the base (``[mesh] foot_stub_layers``,
+    ``foot_stub_height``; (0, 0.0): none, the shell's foot stands on the disk). With a stub the
+    wall's shell starts at z = height, tied on the stub's top face, and the stub (the wall's
+    cross-section at the foot, hexahedron27) stands on the disk (meshes/base.py)."""
+    if case.base is None or case.mesh.foot_stub_layers == 0:
+        return 0, 0.0
+    return int(case.mesh.foot_stub_layers), float(case.mesh.foot_stub_height)
 
 
 def _foot_blend_z(case: Case, patches: tuple) -> float:

@@ -82,6 +82,10 @@ def build_wall(case: Case, patches: tuple, grid: Grid):
         removed[np.ix_(ii, np.arange(J0 + 1, J0 + 2 * n_l))] = True
         ei = _periodic(np.arange(I0 // 2, I0 // 2 + n_w), grid.n_theta)
         removed_el[np.ix_(ei, np.arange(J0 // 2, J0 // 2 + n_l))] = True
+    # below the foot (a solid wall stub in the base stands there: meshes.layout.foot_stub) no shell
+    j_foot = int(np.flatnonzero(np.isclose(grid.z, grid.foot_z, rtol=0, atol=1e-12))[0])
+    removed[:, :j_foot] = True
+    removed_el[:, :j_foot // 2] = True
     ids = np.full((NT, NZ), -1, dtype=np.int64)
     keep = ~removed
     ids[keep] = np.arange(keep.sum())
@@ -131,7 +135,7 @@ def build_wall(case: Case, patches: tuple, grid: Grid):
     element_tags = {"wall": np.arange(elements.shape[0])}
     for name, idx in tags.items():
         element_tags[name] = np.asarray(sorted(idx), dtype=np.int64)
-    base_nodes = ids[:, 0]
+    base_nodes = ids[:, j_foot]
     lip_nodes = ids[:, -1]
     def edges(line):
         i = np.arange(grid.n_theta)

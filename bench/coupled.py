@@ -357,15 +357,30 @@ def base_convergence(path, sequence=None, n_modes: int = 16, model: str = "solid
     return rows
 
 
-def richardson(f1: float, f2: float, f3: float, ratio: float = 2.0) -> dict:
-    """Richardson extrapolation of three results on meshes refined by ``ratio`` each time
-    (f1 coarsest): observed order p = ln((f1 − f2)/(f2 − f3))/ln(ratio) and the limit
-    f3 + (f3 − f2)/(ratio^p − 1). None where the differences do not decrease monotonically."""
+def richardson(f: tuple, h: tuple) -> dict:
+    """Richardson extrapolation of three results ``f`` on meshes of size ``h`` (coarsest first; h
+    ∝ 1/level for a family refined in every direction together): f(h) = f∞ + C hᵖ, the observed
+    order p solving (f1 − f2)/(f2 − f3) = (h1ᵖ − h2ᵖ)/(h2ᵖ − h3ᵖ) (bisection on p ∈ [0.05, 20]),
+    and the limit f∞ = f3 − C h3ᵖ. ``order``/``limit`` None where the differences do not decrease
+    monotonically (no asymptotic range)."""
+    f1, f2, f3 = (float(x) for x in f)
+    h1, h2, h3 = (float(x) for x in h)
     d1, d2 = f1 - f2, f2 - f3
-    if d1 == 0 or d2 == 0 or d1 * d2 < 0 or abs(d2) >= abs(d1):
+    if d1 == 0 or d2 == 0 or d1 * d2 < 0:
         return {"order": None, "limit": None}
-    p = float(np.log(d1 / d2) / np.log(ratio))
-    return {"order": p, "limit": float(f3 + (f3 - f2) / (ratio ** p - 1.0))}
+    target = d1 / d2
+
+    def g(p):
+        return (h1 ** p - h2 ** p) / (h2 ** p - h3 ** p) - target
+    lo, hi = 0.05, 20.0
+    if g(lo) * g(hi) > 0:
+        return {"order": None, "limit": None}
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
+    p = 0.5 * (lo + hi)
+    C = d2 / (h2 ** p - h3 ** p)
+    return {"order": float(p), "limit": float(f3 - C * h3 ** p)}
 
 
 def imperfection_sequence(path, runs: int = 10, n_modes: int = 16, repeat: int = 2) -> dict:

@@ -190,13 +190,15 @@ class MeshSpec:
     patch_elements: int = 2         # minimum elements across a flat/ceramic patch per direction
     frame_layers: int = 1           # element layers between a ceramic and its flat's edge
     ceramic_thickness_elements: int = 1
-    base_radial_elements: int = 4   # disk, stem radius -> inner wall radius (graded toward the wall;
-    disk_axial_elements: int = 6    # 4 x 6: n = 2 pair converged to 0.05 %, meshes/base.py docstring)
-    stem_axial_elements: int = 2
-    stem_radial_elements: int = 1   # stem rings r_s/2 -> r_s, graded toward the stem/disk corner
-    corner_radial_elements: int = 0 # disk rings r_s -> r_s + 0.15 (r_wall - r_s), graded from the corner
-    foot_stub_layers: int = 0       # solid wall stub in the base (hexahedron27 layers; 0: the shell stands on the disk)
-    foot_stub_height: float = 0.0   # [m] its height: the wall's shell starts there, tied on the stub's top
+    # base mesh (meshes/base.py; its docstring has the convergence study: at these counts the
+    # n = 2 pair is 0.03 % above its extrapolated limit, n = 1 and torsion 0.18 % / 0.05 %)
+    base_radial_elements: int = 8   # disk rings r_t -> inner wall radius, graded toward the wall
+    disk_axial_elements: int = 12   # disk layers, graded toward the wall junction and the stem corner
+    stem_axial_elements: int = 4    # stem layers, graded toward the stem/disk corner
+    stem_radial_elements: int = 4   # stem rings r_s/2 -> r_s, graded toward the stem/disk corner
+    corner_radial_elements: int = 4 # disk rings r_s -> r_s + 0.15 (r_wall - r_s), graded from the corner
+    foot_stub_layers: int = 4       # the wall's foot as hexahedron27 layers on the base (0: the shell stands on the disk)
+    foot_stub_height: float = 1.25e-3  # [m] its height: the wall's shell starts there, tied on the stub's top
     curved_margin: float = 0.15     # patch margin around a curved-bonded ceramic / its size
     flat_step: float = 0.0          # [m] if > 0: length of the ramp that stands for a flat's axial end step
 
@@ -948,9 +950,9 @@ def _read_mesh(root: _Table) -> MeshSpec:
             values[k] = t.number(k, d.foot_stub_height, nonnegative=True, unit="m")
         else:
             values[k] = t.integer(k, getattr(d, k), minimum=1)
-    if (values["foot_stub_layers"] > 0) != (values["foot_stub_height"] > 0):
-        t.fail("foot_stub_layers" if values["foot_stub_height"] > 0 else "foot_stub_height",
-               "a foot stub needs both foot_stub_layers ≥ 1 and foot_stub_height > 0 (or neither)")
+    if values["foot_stub_layers"] > 0 and values["foot_stub_height"] <= 0:
+        t.fail("foot_stub_height", "a foot stub (foot_stub_layers ≥ 1) needs a height > 0 "
+                                   "(foot_stub_layers = 0: the shell stands on the base)")
     if values["order"] != 2:
         t.fail("order", f"only quadratic elements (order = 2) are implemented, got {values['order']}")
     if values["n_circumferential"] < 16:

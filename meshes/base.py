@@ -6,54 +6,88 @@ surface); stem z ∈ [-t_d - L_s, -t_d], r ≤ r_s, clamped on its far face ("cl
 Cross-section (quad9, extruded to hexahedron27), from the axis outwards:
 
 * V = N/6 kite-shaped quadrilaterals around a centre node on the axis (outer corners on the
-  circle r_c = r_s/2), and a ring from r_c to r_s (together the stem's section), with N/3
-  elements around — V-fold symmetric like the shell lattice (a square centre block would be
-  4-fold and split the n = 2 pair);
-* a 3:1 transition ring (r_s to r_t): each coarse edge on r_s faces three fine edges on r_t,
-  covered by four quadrilaterals (two interior nodes at mid-radius) — conforming, all-quad;
-* rings from r_t to the wall's inner surface, with N elements around on the shell's own θ
-  lattice (N = number of shell elements around; the wall grid makes it a multiple of 6·S,
-  S = the symmetry order of the ceramic layout, so that V is a multiple of S);
-* one element from the inner to the outer wall surface whose lattice radii are exactly the
-  shell's bottom, mid and top points at z = 0.
+  circle r_c = r_s/2), and ``stem_radial_elements`` rings from r_c to r_s (together the stem's
+  section), with N/3 elements around — V-fold symmetric like the shell lattice (a square centre
+  block would be 4-fold and split the n = 2 pair);
+* ``corner_radial_elements`` rings from r_s to r_a = r_s + CORNER_SPAN (r_in − r_s) on the same
+  coarse lattice (the disk just outside the stem/disk corner);
+* a 3:1 transition ring (r_a to r_t = r_s + 0.3 (r_in − r_s)): each coarse edge faces three fine
+  edges on r_t, covered by four quadrilaterals (two interior nodes at mid-radius) — conforming,
+  all-quad;
+* ``base_radial_elements`` rings from r_t to the wall's inner surface r_in, with N elements
+  around on the shell's own θ lattice (N = number of shell elements around; the wall grid makes
+  it a multiple of 6·S, S = the symmetry order of the ceramic layout, so that V is a multiple of S);
+* one element from the inner to the outer wall surface (the wall ring) whose lattice radii are
+  exactly the shell's bottom, mid and top points.
 
-Grading: the disk layers grow by DISK_GRADING = 1.5 from the wall junction (z = 0) down and the
-fine rings by RING_GRADING = 1.5 from the wall inwards: the tie makes the wall's foot a rigid
-strip one wall thickness wide bonded on the disk (the edges of a bonded rigid strip are stress
-singularities), so the n = 2 frequency converges slowly under uniform refinement (uniform 2 × 4:
-12,909 Hz; graded 1.5: 12,892 Hz; a ratio of 2 is worse at 4 × 6: 12,867 Hz). Convergence of the reference device's n = 2 pair with the
-base density (base_radial_elements, disk_axial_elements; stem 2; wall grid 48 × 12 fixed;
-bench/coupled.py --base-convergence):
+Layers: ``stem_axial_elements`` in the stem and ``disk_axial_elements`` in the disk; with a foot
+stub (``[mesh] foot_stub_layers``, ``foot_stub_height`` h_s: meshes.layout.foot_stub) the
+wall's foot z ∈ [0, h_s] is hexahedron27 too (one element across the wall), and the shell
+starts at z = h_s, tied on the stub's top by the rigid three-point tie.
 
-    uniform 2, 2     12,997.3 Hz   Bryan 0.37422    31,048 DOFs (the default before)
-    graded  2, 2     12,973.8 Hz         0.37429    31,048
-    graded  2, 3     12,908.8 Hz         0.37437    36,910
-    graded  3, 4     12,878.9 Hz         0.37441    47,956
-    graded  4, 6     12,860.9 Hz         0.37443    69,472   (default, cases/reference_vcg.toml)
-    graded  5, 8     12,856.2 Hz         0.37444    95,596
+Grading (geometric, each element's mid-node at its midpoint): two singular places govern the
+convergence — the wall's junction with the disk (r_in, z = 0: a re-entrant corner of the solid
+junction, or the edges of the rigid strip the shell's foot makes without a stub) and the
+re-entrant stem/disk corner (r_s, z = −t_d). The disk layers grow by DISK_GRADING = 1.5 from
+both faces towards the middle, the fine rings by RING_GRADING = 1.5 from the wall inwards, and
+the stem layers, the stem's rings, the corner rings and the stub's layers by CORNER_GRADING = 1.5
+away from the corner (the stub's: away from the disk).
 
-(4, 6) → (5, 8) changes the frequency by 0.037 % and the Bryan factor by 0.002 %; the former
-uniform (2, 2) mesh was 1.1 % stiff. A third stem layer moves the pair by 0.012 %. Cost: the base
-is 3-D, so its factor fills densely (4 × 6: 77 M entries; with the full solid base the coupled
-solve takes 19-21 s CPU against 0.8-0.9 s for the shell-only solve at the same wall mesh). By
-default the base therefore enters the model as a Craig–Bampton superelement
-(``[base] model = "superelement"``, fem/assembly/superelement.py), generated once per cyclic harmonic of
-this mesh's V-fold symmetry and cached; bench/coupled.py measures both.
+Convergence (bench/coupled.py --base-convergence, ``[base] model = "solid"``, wall 48 × 12,
+2026-12-20, shared 2-core machine: wall seconds ≈ 2-3 × CPU). Counts (radial, disk, stem z,
+stem r, corner r); the reference device's n = 1 rocking pair, n = 2 pair and torsion mode [Hz]:
+
+    one direction doubled at L2 = (4, 6, 2, 2, 2), rigid strip (no stub):
+      L2                          12,853.13  n=1 12,535.44  torsion 15,636.06    77,536 DOFs
+      base_radial_elements 8      −0.005 %        −0.001 %           −0.001 %
+      disk_axial_elements 12      −0.105 %        −0.075 %           −0.041 %
+      stem_axial_elements 4       −0.022 %        −0.130 %           −0.044 %
+      stem_radial_elements 4      −0.007 %        −0.044 %           −0.016 %
+      corner_radial_elements 4    −0.003 %        −0.016 %           −0.005 %
+      two elements across the wall ring  −0.007 %  (with the stub −0.020 %)
+    all together, L = (2L, 3L, L, L, L):     rigid strip                 foot stub 1.25 mm / 4
+      L1    37,576 / 43,528 DOFs            12,924.85                   12,884.79
+      L2    77,536 / 83,488                 12,853.13                   12,827.95
+      L3   136,696 / 142,648                12,836.31                   12,817.99
+      L4   215,056 / 221,008                12,831.12                   12,814.63   (default)
+      Richardson L2-L3-L4 (h ∝ 1/L)         12,825.7 (order 2.3)        12,810.6 (order 2.1;
+                                                                        L1-L2-L3: 12,810.5)
+    with the stub, n = 1: 12,633.2 / 12,533.6 / 12,505.0 / 12,493.0 → 12,470.8 (order 1.5);
+    torsion 15,700.6 / 15,635.6 / 15,619.6 / 15,613.8 → 15,605.9 (order 1.9); Bryan factor
+    0.37440 / 0.37443 / 0.37443 / 0.37443 (rigid strip 0.37433 / 0.37438 / 0.37440 / 0.37440).
+
+So the default (L4 with the stub) is 0.031 % above the limit on n = 2, 0.18 % on n = 1 and
+0.05 % on torsion; L3 is 0.058 % above on n = 2. Grading ratio 2 instead of 1.5 (disk and
+corner): L2 12,825.00, L3 12,817.04 Hz (−0.02 %, −0.007 %). The junction (stub vs rigid strip,
+measured on the same base): the rigid strip is 0.12 % stiff at the limit; stub height 2.5 mm
+instead of 1.25 mm −0.006 %, 2 instead of 4 layers +0.018 %; a distributing coupling
+(``assemble(..., foot_rigid_ring=False)``, superelement, L2) 12,777.0 Hz: −0.59 % against the
+rigid strip and the Bryan factor +2.8e-4 — too soft. Cost: the base is 3-D, so its factor fills
+densely (L4 with ``model = "solid"``: 221k DOFs, 168 s CPU, 7.7 GB); by default it therefore
+enters the model as a Craig–Bampton superelement (``[base] model = "superelement"``,
+fem/assembly/superelement.py), generated once per cyclic harmonic of this mesh's V-fold
+symmetry and cached: the warm coupled solve does not depend on the base mesh.
 
 Two ways of meshing it (meshes/resonator.py):
 
-* ``[base] model = "solid"`` (``build_base``): on the wall's own foot — the disk's top face holds,
-  for every shell base-edge node, solid nodes at ζ = -1, 0, +1 (tie set "tie_base", the rigid
-  three-point tie, exact), imperfections included (a conforming reference);
-* ``[base] model = "superelement"`` (``build_own_base``): on its own wall ring, the nominal
-  device's lattice and radii (``own_foot``), so the base mesh — and its cached superelement — is
-  one per base design, whatever the wall's imperfections; the wall's foot is tied to it by a
-  non-conforming :class:`meshes.types.FootTie` (fem/assembly/foot_tie.py). On a perfect wall the two
-  coincide (``conforming_tie``).
+* ``[base] model = "solid"`` (``build_base``): on the wall's own foot — the disk's top face
+  (the stub's top, with a stub: the stub is then the base's wall ring extruded) holds, for every
+  shell base-edge node, solid nodes at ζ = -1, 0, +1 (tie set "tie_base", the rigid three-point
+  tie, exact), imperfections included (a conforming reference);
+* ``[base] model = "superelement"`` (``build_own_base``): on its own wall ring at z = 0, the
+  nominal device's lattice and radii (``own_foot``), so the base mesh — and its cached
+  superelement — is one per base design, whatever the wall's imperfections (and whether there is
+  a stub). Without a stub the wall's foot is tied to it by a non-conforming
+  :class:`meshes.types.FootTie` (fem/assembly/foot_tie.py; on a perfect wall it coincides with
+  the conforming tie, ``conforming_tie``). With a stub the stub is the wall's own part
+  "foot_stub" (``build_wall_stub``: it follows the wall's thickness harmonics and ovality), the
+  shell is tied on its top, and its bottom nodes follow the base's ring faces (the FootTie with
+  a solid dependent side, ``foot_tie.solid_map``; coincident nodes on a perfect wall).
 
 Angles inside the section follow the shell lattice (a fine node
 at lattice index j sits at θ_j; coarse nodes at every third fine corner), so all shared edges
-are built from the same numbers. Element tags (meta["solid_element_tags"]["base"]): "disk", "stem".
+are built from the same numbers. Element tags (meta["solid_element_tags"]["base"]): "disk", "stem"
+(and "stub" for a solid base with a stub; the wall's own stub part: "stub").
 """
 from __future__ import annotations
 
@@ -77,6 +111,14 @@ RING_GRADING = 1.5
 #: rings outside r_s as a fraction of (inner wall radius − r_s)
 CORNER_GRADING = 1.5
 CORNER_SPAN = 0.15
+#: elements across the wall ring (the strip under the wall's foot, and the stub): 1 (the ring
+#: lines' three nodes inner/mid/outer are the tie's), or more for the rigid tie of "solid"
+WALL_RING_ELEMENTS = 1
+
+
+#: hexahedron27 from a quad9 (corners c, mid-edges m, centre 8) and z-levels 2k, 2k+1, 2k+2
+_QUAD_OF_HEX = [0, 1, 2, 3, 0, 1, 2, 3, 4, 5, 6, 7, 4, 5, 6, 7, 0, 1, 2, 3, 7, 5, 4, 6, 8, 8, 8]
+_LEVEL_OF_HEX = [0] * 4 + [2] * 4 + [0] * 4 + [2] * 4 + [1] * 4 + [1, 1, 1, 1, 0, 2, 1]
 
 
 def _graded_levels(n: int, ratio: float, both: bool = False) -> np.ndarray:
@@ -176,7 +218,9 @@ def _section(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray):
     rings = radius[..., None] * fine[None]
     rings[-1] = bottom
     quads.append(_lattice_quads(rings[..., 0], rings[..., 1], periodic=True))
-    wall = np.stack([bottom, mid, top])
+    nw = WALL_RING_ELEMENTS
+    wall = np.stack([bottom + (top - bottom) * (i / (2 * nw)) for i in range(2 * nw + 1)])
+    wall[nw] = mid
     quads.append(_lattice_quads(wall[..., 0], wall[..., 1], periodic=True))
     quads = np.concatenate(quads)
     stem = np.zeros(len(quads), dtype=bool)
@@ -228,10 +272,9 @@ def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray,
     z = np.concatenate([z_stem[::-1][:-1], -b.disk_thickness * _graded_levels(ndz, DISK_GRADING, both=True)[::-1],
                         h_stub * _graded_levels(nst, CORNER_GRADING)[1:] if nst else []])
     K = z.size
-    ring_quad = np.arange(len(conn2d)) >= len(conn2d) - N      # the wall ring is the section's last N quads
-    # hexahedron27 from a quad9 (corners c, mid-edges m, centre 8) and z-levels 2k, 2k+1, 2k+2
-    quad_of_hex = [0, 1, 2, 3, 0, 1, 2, 3, 4, 5, 6, 7, 4, 5, 6, 7, 0, 1, 2, 3, 7, 5, 4, 6, 8, 8, 8]
-    level_of_hex = [0] * 4 + [2] * 4 + [0] * 4 + [2] * 4 + [1] * 4 + [1, 1, 1, 1, 0, 2, 1]
+    NR = N * WALL_RING_ELEMENTS                                # the wall ring is the section's last NR quads
+    ring_quad = np.arange(len(conn2d)) >= len(conn2d) - NR
+    quad_of_hex, level_of_hex = _QUAD_OF_HEX, _LEVEL_OF_HEX
     elements, layer = [], []
     for k in range(nsz + ndz + nst):
         sel = stem_quad if k < nsz else (ring_quad if k >= nsz + ndz else np.ones(len(conn2d), bool))
@@ -251,8 +294,8 @@ def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray,
     # the top surface: the disk's top layer outside the wall ring, and the ring's (the stub's) top
     n_top_disk = np.cumsum(layer == 1)[-1]
     disk_top = np.flatnonzero(layer == 1)[n_top_disk - len(conn2d):]
-    ring_top = np.flatnonzero(layer == 2)[-N:] if nst else disk_top[-N:]
-    top_faces = np.concatenate([elements[disk_top[:-N]][:, HEX27_FACES["z+"]], elements[ring_top][:, HEX27_FACES["z+"]]])
+    ring_top = np.flatnonzero(layer == 2)[-NR:] if nst else disk_top[-NR:]
+    top_faces = np.concatenate([elements[disk_top[:-NR]][:, HEX27_FACES["z+"]], elements[ring_top][:, HEX27_FACES["z+"]]])
     part = SolidPart(name="base", points=points, elements=elements, material=b.material,
                      face_sets={"clamp": clamp, "top": top_faces},
                      node_sets={"clamp": np.unique(clamp), "top": np.unique(top_faces)})
@@ -260,12 +303,12 @@ def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray,
     from scipy.spatial import cKDTree
     tree = cKDTree(pts2d)
     ring = []
-    for level in range(3):
+    for level in range(len(wall)):
         d, i2d = tree.query(wall[level])
         assert d.max() < 1e-9 * scale
         ring.append(remap[i2d * K + (K - 1)])
     ring = np.stack(ring, axis=1)
-    ring_faces = top_faces[-N:]                    # the wall ring is the section's last N quads
+    ring_faces = top_faces[-NR:]
     assert np.isin(ring_faces, ring).all()
     tags = {"disk": np.flatnonzero(layer == 1), "stem": np.flatnonzero(layer == 0)}
     if nst:
@@ -281,8 +324,9 @@ def build_base(case: Case, shell: ShellMesh, grid: Grid):
     base_nodes = shell.node_sets["base_edge"]
     part, ring, _, tags = _base_part(case, shell.bottom[base_nodes, :2], shell.mid[base_nodes, :2],
                                      shell.top[base_nodes, :2], foot_stub(case))
+    nl = ring.shape[1]
     tie = TieSet(name="tie_base", solid_part="base", solid_nodes=ring.T.ravel(),
-                 shell_nodes=np.tile(base_nodes, 3), zeta=np.repeat([-1.0, 0.0, 1.0], base_nodes.size))
+                 shell_nodes=np.tile(base_nodes, nl), zeta=np.repeat(np.linspace(-1.0, 1.0, nl), base_nodes.size))
     return part, tie, tags
 
 
@@ -332,15 +376,56 @@ def own_foot(case: Case):
 
 def build_own_base(case: Case, shell: ShellMesh):
     """The "base" SolidPart on its own wall ring (``own_foot``: one mesh per base design, whatever
-    the wall), its :class:`FootTie` to the shell's foot (non-conforming; fem/assembly/assemble.py) and its
-    element tags. Used by ``[base] model = "superelement"``."""
+    the wall), its :class:`FootTie` to the wall (non-conforming; fem/assembly/assemble.py), its
+    element tags, and the wall's extra solid parts and tie sets. Used by ``[base] model =
+    "superelement"``. Without a foot stub the FootTie ties the shell's foot; with one
+    (meshes.layout.foot_stub) the stub is the wall's own (``build_wall_stub``: it follows the
+    wall's thickness and ovality), the shell is tied on its top and the stub's bottom nodes are the
+    FootTie's dependent side on the nominal base, so the base never sees the wall's imperfections."""
+    if WALL_RING_ELEMENTS != 1:
+        raise NotImplementedError("the foot tie (fem/assembly/foot_tie.py) needs one element across the wall ring")
     bottom, mid, top = own_foot(case)
-    part, ring, faces, tags = _base_part(case, bottom[:, :2], mid[:, :2], top[:, :2], foot_stub(case))
+    part, ring, faces, tags = _base_part(case, bottom[:, :2], mid[:, :2], top[:, :2])
     theta = np.arctan2(mid[:, 1], mid[:, 0])
-    tie = FootTie(name="tie_base", solid_part="base", ring_nodes=ring, line_theta=theta,
-                  line_thickness=np.linalg.norm(top - bottom, axis=1), faces=faces,
-                  shell_nodes=np.asarray(shell.node_sets["base_edge"], dtype=np.int64))
-    return part, tie, tags
+    common = dict(name="tie_base", solid_part="base", ring_nodes=ring, line_theta=theta,
+                  line_thickness=np.linalg.norm(top - bottom, axis=1), faces=faces)
+    if not foot_stub(case)[0]:
+        tie = FootTie(**common, shell_nodes=np.asarray(shell.node_sets["base_edge"], dtype=np.int64))
+        return part, tie, tags, (), ()
+    stub, stub_tie, stub_bottom = build_wall_stub(case, shell)
+    tie = FootTie(**common, shell_nodes=np.zeros(0, np.int64), dependent_part=stub.name,
+                  dependent_nodes=stub_bottom.ravel())
+    return part, tie, tags, (stub,), (stub_tie,)
+
+
+def build_wall_stub(case: Case, shell: ShellMesh):
+    """The wall's foot below the shell (z ∈ [0, h_s], meshes.layout.foot_stub) as a hexahedron27
+    part "foot_stub" (the wall's material; one element across the wall, the foot's own inner, mid
+    and outer points extruded vertically — below h_s the wall has no flats or plates, and its
+    thickness harmonics and ovality do not depend on z; layers graded from z = 0 by
+    CORNER_GRADING), its rigid three-point TieSet to the shell's foot (z = h_s, exact, conforming)
+    and its (2N, 3) bottom nodes (z = 0; inner, mid, outer per lattice line)."""
+    layers, height = foot_stub(case)
+    foot = np.asarray(shell.node_sets["base_edge"], dtype=np.int64)
+    wall = np.stack([shell.bottom[foot, :2], shell.mid[foot, :2], shell.top[foot, :2]])        # (3, 2N, 2)
+    quads = _lattice_quads(wall[..., 0], wall[..., 1], periodic=True)
+    scale = float(np.abs(wall).max())
+    ids2d, pts2d = _merge(quads.reshape(-1, 2), 1e-9 * scale)
+    conn2d = ids2d.reshape(-1, 9)
+    z = height * _graded_levels(layers, CORNER_GRADING)
+    K = z.size
+    elements = np.concatenate([conn2d[:, _QUAD_OF_HEX] * K + (2 * k + np.array(_LEVEL_OF_HEX))[None, :]
+                               for k in range(layers)])
+    points = np.column_stack([np.repeat(pts2d, K, axis=0), np.tile(z, len(pts2d))])
+    from scipy.spatial import cKDTree
+    d, i2d = cKDTree(pts2d).query(wall.reshape(-1, 2))
+    assert d.max() < 1e-9 * scale
+    i2d = i2d.reshape(3, -1).T                                                                  # (2N, 3)
+    stub = SolidPart(name="foot_stub", points=points, elements=elements, material=case.cylinder.material)
+    top_nodes = i2d * K + (K - 1)
+    tie = TieSet(name="tie_stub", solid_part="foot_stub", solid_nodes=top_nodes.T.ravel(),
+                 shell_nodes=np.tile(foot, 3), zeta=np.repeat([-1.0, 0.0, 1.0], foot.size))
+    return stub, tie, i2d * K
 
 
 def conforming_tie(tie: FootTie, shell: ShellMesh, part: SolidPart, tol: float = 1e-12) -> TieSet:

@@ -170,6 +170,13 @@ def analytic_volumes(case) -> dict:
     if case.base is not None:
         b = case.base
         out["base"] = math.pi * Ro ** 2 * b.disk_thickness + math.pi * b.stem_radius ** 2 * b.stem_length
+        from gyrofem.meshes.layout import foot_stub
+        stub = 2 * math.pi * a * h * foot_stub(case)[1]       # the wall's foot meshed as solid (meshes.base)
+        out["wall"] -= stub
+        if b.model == "solid":
+            out["base"] += stub                                # the conforming base's ring extruded
+        elif stub:
+            out["foot_stub"] = stub                            # the wall's own part on the nominal base
     return out
 
 

@@ -100,7 +100,9 @@ def write_mesh(mesh: ResonatorMesh, path, provenance: dict | None = None) -> tup
                   "shell_nodes": t.shell_nodes, "zeta": t.zeta} for t in mesh.ties],
         "foot_ties": [{"name": t.name, "solid_part": t.solid_part, "ring_nodes": t.ring_nodes,
                        "line_theta": t.line_theta, "line_thickness": t.line_thickness, "faces": t.faces,
-                       "shell_nodes": t.shell_nodes} for t in mesh.foot_ties],
+                       "shell_nodes": t.shell_nodes, "dependent_part": t.dependent_part,
+                       "dependent_nodes": (np.zeros(0, np.int64) if t.dependent_nodes is None else t.dependent_nodes)}
+                      for t in mesh.foot_ties],
         "point_masses": [{"mass": p.mass, "shell_node": p.shell_node, "zeta": p.zeta} for p in mesh.point_masses],
         "meta": mesh.meta,
         "provenance": provenance or {},
@@ -155,6 +157,8 @@ def read_mesh(path) -> ResonatorMesh:
     foot_ties = tuple(FootTie(t["name"], t["solid_part"], np.asarray(t["ring_nodes"], dtype=np.int64).reshape(-1, 3),
                               np.asarray(t["line_theta"], dtype=float), np.asarray(t["line_thickness"], dtype=float),
                               np.asarray(t["faces"], dtype=np.int64).reshape(-1, 9),
-                              np.asarray(t["shell_nodes"], dtype=np.int64)) for t in side.get("foot_ties", ()))
+                              np.asarray(t["shell_nodes"], dtype=np.int64), str(t.get("dependent_part", "")),
+                              (np.asarray(t["dependent_nodes"], dtype=np.int64) if t.get("dependent_part") else None))
+                      for t in side.get("foot_ties", ()))
     return ResonatorMesh(shell=shell, solids=tuple(solids), ties=ties, point_masses=masses, foot_ties=foot_ties,
                          meta=side["meta"])

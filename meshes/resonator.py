@@ -33,6 +33,20 @@ def _point_masses(case: Case, shell) -> tuple:
     return tuple(out)
 
 
+def _check_stub(case: Case, patches: tuple) -> None:
+    """The solid wall stub (meshes.layout.foot_stub) is the wall's plain cross-section: nothing of
+    the wall's own (flats, plates, point masses) may stand below its top."""
+    from gyrofem.meshes.layout import foot_stub
+    layers, height = foot_stub(case)
+    if not layers:
+        return
+    lowest = min([p.z_min for p in patches] + [m.z for m in case.imperfections.point_masses] + [case.cylinder.length])
+    if height >= lowest:
+        what = "the cylinder's length" if lowest == case.cylinder.length else "the lowest flat, plate or point mass"
+        raise GyrofemInputError(f"mesh.foot_stub_height: {height:g} m reaches {what} at z = {lowest:g} m "
+                                "(the stub is the wall's plain foot; lower it)")
+
+
 def build(case: Case) -> ResonatorMesh:
     """Mesh the resonator described by ``case``. On a base: with ``[base] model = "solid"`` the
     base is meshed on the wall's foot and tied node to node (``TieSet``); with the superelement
@@ -40,6 +54,8 @@ def build(case: Case) -> ResonatorMesh:
     foot is tied to it by a non-conforming ``FootTie``."""
     patches = build_patches(case)
     has_base = case.base is not None
+    if has_base:
+        _check_stub(case, patches)
     # on a base the wall's lattice is the nominal device's (the base's own, meshes.base), moved
     # with the wall's features and split at point masses (meshes.layout.build_grid ``like``), so
     # the foot's nodes stay on the base's lattice lines; its element count stays a multiple of 6
@@ -72,8 +88,11 @@ def build(case: Case) -> ResonatorMesh:
             ties = ties + (tie,)
         else:
             from gyrofem.meshes.base import build_own_base
-            base, tie, tags = build_own_base(case, shell)
+            base, tie, tags, extra, extra_ties = build_own_base(case, shell)
             foot_ties = (tie,)
+            solids, ties = solids + extra, ties + extra_ties
+            for part in extra:
+                meta["solid_element_tags"][part.name] = {"stub": np.arange(len(part.elements))}
         solids = solids + (base,)
         meta["solid_element_tags"][base.name] = tags
     return ResonatorMesh(shell=shell, solids=solids, ties=ties, foot_ties=foot_ties,

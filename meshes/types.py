@@ -99,7 +99,12 @@ class FootTie:
     line_theta: np.ndarray          # (L,) angle of each line [rad]
     line_thickness: np.ndarray      # (L,) outer minus inner radius of each line [m]
     faces: np.ndarray               # (F, 9) quad9 top faces of the wall ring
-    shell_nodes: np.ndarray         # (K,) the shell's foot nodes
+    shell_nodes: np.ndarray         # (K,) the shell's foot nodes (empty when a solid part is the dependent side)
+    #: a solid part whose ``dependent_nodes`` (3 DOFs each) follow the ring faces' field at their
+    #: points instead of the shell's foot: the wall's own solid stub standing on the base
+    #: (meshes.base.build_wall_stub; fem/assembly/foot_tie.py ``solid_map``)
+    dependent_part: str = ""
+    dependent_nodes: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

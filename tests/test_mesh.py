@@ -30,7 +30,9 @@ def test_every_case_meshes_and_passes_checks(path):
         assert s["min_jacobian"] > 0 and s["unused_nodes"] == 0, name
         assert math.isclose(s["surface_volume"], s["volume"], rel_tol=2e-3), name
     assert report["tie_gap"] < 1e-15
-    assert len(mesh.solids) == len(case.ceramics) + (case.base is not None)
+    from gyrofem.meshes.layout import foot_stub
+    wall_stub = case.base is not None and case.base.model == "superelement" and foot_stub(case)[0] > 0
+    assert len(mesh.solids) == len(case.ceramics) + (case.base is not None) + wall_stub
 
 
 def test_plain_cylinder_volume_converges_at_interpolation_order():
@@ -184,6 +186,8 @@ def test_base_disk_tie_and_volume():
 
     from gyrofem.meshes.base import conforming_tie
     case = load_case(CASES[[p.stem for p in CASES].index("reference_vcg")])
+    # the shell's foot on the disk (no solid wall stub: test_foot_stub_replaces_the_walls_foot)
+    case = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, foot_stub_layers=0))
     solid = dataclasses.replace(case, base=dataclasses.replace(case.base, model="solid"))
     m_solid = meshes.build(solid)
     mesh = meshes.build(case)
@@ -249,7 +253,7 @@ def test_total_mass_against_closed_forms():
     got = masses(mesh, case)
     vol = analytic_volumes(case)
     steel, pzt = MESH_DENSITIES["steel"], MESH_DENSITIES["PZT-5A"]
-    expected = steel * (vol["wall"] + vol["base"]) + pzt * sum(vol[f"ceramic_{k}"] for k in range(1, 9))
+    expected = steel * (vol["wall"] + vol["base"] + vol.get("foot_stub", 0.0)) + pzt * sum(vol[f"ceramic_{k}"] for k in range(1, 9))
     assert math.isclose(got["total"], expected, rel_tol=2e-4)
     assert math.isclose(got["base"], steel * vol["base"], rel_tol=1e-5)
     assert math.isclose(got["ceramic_5"], pzt * 3e-9, rel_tol=1e-9)
@@ -409,7 +413,7 @@ def test_point_mass_splits_only_its_element_and_keeps_the_base():
     base1 = next(p for p in mesh.solids if p.name == "base")
     assert np.array_equal(base0.points, base1.points) and np.array_equal(base0.elements, base1.elements)
     (ft,) = mesh.foot_ties
-    foot = mesh.shell.mid[ft.shell_nodes]
+    foot = mesh.shell.mid[mesh.shell.node_sets["base_edge"]]      # the shell's foot (on the stub: the same θ)
     th = np.arctan2(foot[:, 1], foot[:, 0])
     gap = np.abs((th[None, :] - ft.line_theta[:, None] + np.pi) % (2 * np.pi) - np.pi).min(axis=1)
     assert gap.max() < 1e-12
@@ -426,7 +430,7 @@ def test_thickness_harmonic_keeps_the_foot_on_the_base_lines():
     imp = load_case_text(case.text + "\n[[imperfections.thickness_harmonics]]\norder = 4\namplitude = 0.01\nphase_deg = 10.0\n")
     mesh = meshes.build(imp)
     (ft,) = mesh.foot_ties
-    foot = mesh.shell.mid[ft.shell_nodes]
+    foot = mesh.shell.mid[mesh.shell.node_sets["base_edge"]]      # the shell's foot (on the stub: the same θ)
     th = np.arctan2(foot[:, 1], foot[:, 0])
     assert np.abs((th - ft.line_theta + np.pi) % (2 * np.pi) - np.pi).max() < 1e-12
     lip = mesh.shell.mid[mesh.shell.node_sets["lip_edge"]]
@@ -437,3 +441,62 @@ def test_thickness_harmonic_keeps_the_foot_on_the_base_lines():
         nodes = np.unique(s.elements[s.element_tags[f"flat_{f.index}"]])
         n = np.array([math.cos(f.theta), math.sin(f.theta), 0.0])
         assert np.abs(s.top[nodes] @ n - f.plane_distance).max() < 1e-15
+
+
+def test_foot_stub_replaces_the_walls_foot():
+    """[mesh] foot_stub_layers/height: the wall's foot up to the stub height h_s is hexahedron27
+    (the wall's cross-section), the shell starts there and is tied on the stub's top face.
+    ``model = "solid"``: the stub is the conforming base's wall ring extruded (base volume
+    π R_o² t_d + π r_s² L_s + 2π a h h_s, meshes.checks.analytic_volumes). Superelement: the
+    stub is the wall's own part "foot_stub" (volume 2π a h h_s), the base design is the one
+    without a stub (ring at z = 0), and the stub's bottom nodes are the FootTie's dependent side,
+    on the base's ring nodes for the perfect device."""
+    import dataclasses
+
+    from gyrofem.fem.errors import GyrofemInputError
+    case = load_case(CASES[[p.stem for p in CASES].index("reference_vcg")])
+    case = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, n_circumferential=24, n_axial=6,
+                                                              base_radial_elements=2, disk_axial_elements=2,
+                                                              foot_stub_layers=3, foot_stub_height=1.25e-3))
+    stub_volume = 2 * math.pi * 10e-3 * 0.5e-3 * 1.25e-3
+    for model in ("solid", "superelement"):
+        c = dataclasses.replace(case, base=dataclasses.replace(case.base, model=model))
+        mesh = meshes.build(c)
+        s = mesh.shell
+        base = next(p for p in mesh.solids if p.name == "base")
+        assert np.allclose(s.mid[s.node_sets["base_edge"], 2], 1.25e-3, rtol=0, atol=1e-15)
+        assert s.mid[:, 2].min() == pytest.approx(1.25e-3, abs=1e-15)
+        rep = check_mesh(mesh, c)
+        ana = analytic_volumes(c)
+        assert rep["solids"]["base"]["min_jacobian"] > 0 and rep["solids"]["base"]["watertight"]
+        tags = mesh.meta["solid_element_tags"]
+        if model == "solid":
+            assert len(tags["base"]["stub"]) == 3 * mesh.meta["n_theta_elements"]
+            assert len(tags["base"]["disk"]) + len(tags["base"]["stem"]) + len(tags["base"]["stub"]) == len(base.elements)
+            assert np.isclose(base.points[:, 2].max(), 1.25e-3, rtol=0, atol=1e-15)
+            assert math.isclose(rep["volumes"]["base"], ana["base"], rel_tol=1e-5)
+            tie = next(t for t in mesh.ties if t.name == "tie_base")
+            assert np.allclose(base.points[tie.solid_nodes, 2], 1.25e-3, rtol=0, atol=1e-15)
+            assert rep["tie_gap"] < 1e-12
+        else:
+            stub = next(p for p in mesh.solids if p.name == "foot_stub")
+            assert len(tags["foot_stub"]["stub"]) == len(stub.elements) == 3 * mesh.meta["n_theta_elements"]
+            assert rep["solids"]["foot_stub"]["min_jacobian"] > 0 and rep["solids"]["foot_stub"]["watertight"]
+            assert math.isclose(rep["volumes"]["foot_stub"], stub_volume, rel_tol=1e-5)
+            assert math.isclose(ana["foot_stub"], stub_volume, rel_tol=1e-12)
+            assert math.isclose(rep["volumes"]["base"], ana["base"], rel_tol=1e-5)
+            assert base.points[:, 2].max() == 0.0
+            (ft,) = mesh.foot_ties
+            assert ft.dependent_part == "foot_stub" and ft.shell_nodes.size == 0
+            d = np.abs(stub.points[ft.dependent_nodes].reshape(-1, 3, 3) - base.points[ft.ring_nodes]).max()
+            assert d < 1e-15
+            tie = next(t for t in mesh.ties if t.name == "tie_stub")
+            gap = stub.points[tie.solid_nodes] - (s.mid[tie.shell_nodes] + tie.zeta[:, None] * 0.5 * (s.top - s.bottom)[tie.shell_nodes])
+            assert np.abs(gap).max() < 1e-15
+    # nothing of the wall's own below the stub's top; both keys or neither
+    high = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, foot_stub_height=11e-3))
+    with pytest.raises(GyrofemInputError, match="mesh.foot_stub_height"):
+        meshes.build(high)
+    with pytest.raises(GyrofemInputError, match="foot_stub_height"):
+        load_case_text("[mesh]\nfoot_stub_layers = 2\nfoot_stub_height = 0.0\n")
+    assert load_case_text("[mesh]\nfoot_stub_layers = 0\n").mesh.foot_stub_layers == 0

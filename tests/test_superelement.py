@@ -181,6 +181,47 @@ def test_symmetry_detection_rejects_a_perturbed_mesh(coarse):
     assert S.symmetry_order(pts, coarse["base"].elements)[0] < 8
 
 
+def _without_stub(case):
+    """The case with the shell's foot standing on the base (no solid wall stub): the same base design."""
+    return dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, foot_stub_layers=0, foot_stub_height=0.0))
+
+
+def test_stub_tie_merges_coincident_nodes_and_moves_rigidly(coarse):
+    """The wall's solid stub on the base (fem/assembly/foot_tie.py ``solid_map``): on the perfect
+    device every stub bottom node coincides with a ring node and the map is that selection
+    (one weight 1 per DOF, to 1e-12); on a wall with a 1 % thickness harmonic (stub points µm off
+    the nominal ring) a rigid motion of the ring, t + w × x, moves every stub node by t + w × x
+    at its own point (1e-12: quad9 interpolation is exact for affine fields, extrapolated too)."""
+    import math
+
+    from gyrofem import meshes
+    from gyrofem.fem.assembly import foot_tie
+    from gyrofem.fem.case import Imperfections, ThicknessHarmonic
+    base = coarse["base"]
+    ft = coarse["mesh"].foot_ties[0]
+    stub = next(p for p in coarse["mesh"].solids if p.name == ft.dependent_part)
+    F, info = foot_tie.solid_map(ft, base.points, stub.points[ft.dependent_nodes])
+    assert info["coincident"] and F.shape == (3 * len(ft.dependent_nodes), 9 * len(ft.ring_nodes))
+    Fd = F.toarray()
+    assert np.allclose(np.sort(np.abs(Fd), axis=1)[:, -1], 1.0, rtol=0, atol=1e-12)
+    assert np.abs(Fd).sum(axis=1).max() < 1 + 1e-11
+    ring_pts = base.points[ft.ring_nodes]
+    np.testing.assert_allclose((F @ ring_pts.reshape(-1)).reshape(-1, 3), stub.points[ft.dependent_nodes], atol=1e-15)
+    case = dataclasses.replace(coarse["case"], imperfections=Imperfections(
+        thickness_harmonics=(ThicknessHarmonic(4, 0.01, math.radians(10.0)),)))
+    mesh = meshes.build(case)
+    ft = mesh.foot_ties[0]
+    stub = next(p for p in mesh.solids if p.name == ft.dependent_part)
+    x = stub.points[ft.dependent_nodes]
+    F, info = foot_tie.solid_map(ft, base.points, x)
+    assert not info["coincident"] and 0 < info["radial_excess"] < 0.05
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        t, w = rng.standard_normal(3) * 1e-6, rng.standard_normal(3) * 1e-4
+        u = F @ (t + np.cross(w, ring_pts)).reshape(-1)
+        np.testing.assert_allclose(u.reshape(-1, 3), t + np.cross(w, x), rtol=0, atol=1e-12 * np.abs(u).max())
+
+
 def test_nonconforming_tie_reproduces_the_conforming_tie(coarse):
     """Perfect device: the wall's foot coincides with the base's own ring lines, so the
     non-conforming foot tie (fem/assembly/foot_tie.py) must give the same model as the rigid three-point
@@ -189,8 +230,10 @@ def test_nonconforming_tie_reproduces_the_conforming_tie(coarse):
     from gyrofem.fem.assembly.assemble import assemble
     from gyrofem.fem.solvers.harmonic import StructuralDamping, analyse_sweep
     from gyrofem.fem.solvers.modal import modal_analysis
+    from gyrofem import meshes
     from gyrofem.meshes.base import conforming_tie
-    case, mesh = coarse["case"], coarse["mesh"]
+    case = _without_stub(coarse["case"])          # the shell's foot on the base (the same base design)
+    mesh = meshes.build(case)
     ft = mesh.foot_ties[0]
     conf = dataclasses.replace(mesh, ties=mesh.ties + (conforming_tie(ft, mesh.shell, coarse["base"]),), foot_ties=())
     out = {}
@@ -216,9 +259,10 @@ def test_foot_tie_supports_every_foot_point_on_a_shifted_lattice(coarse):
     1e-12) — the interpolation is exact for the fields the quadratic faces represent."""
     import math
 
+    from gyrofem import meshes
     from gyrofem.fem.assembly import foot_tie
     from gyrofem.fem.elements.shell import DOFS_PER_NODE, surface_point_map
-    mesh, base = coarse["mesh"], coarse["base"]
+    mesh, base = meshes.build(_without_stub(coarse["case"])), coarse["base"]
     a = math.radians(1.9)
     R = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1.0]])
     shell = dataclasses.replace(mesh.shell, top=mesh.shell.top @ R.T, bottom=mesh.shell.bottom @ R.T)

@@ -360,6 +360,15 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False, foot_rigid_
             local[superelements[part.name].interface_nodes] = np.arange(len(superelements[part.name].interface_nodes))
             ring = local[ring]
         ring_rows = offsets[part.name] + 3 * ring[:, :, None] + np.arange(3)
+        if ft.dependent_part:                # the wall's solid stub on the base (meshes.base.build_wall_stub)
+            dp = next((p for p in parts if p.name == ft.dependent_part), None)
+            if dp is None or dp.name in superelements:
+                raise GyrofemInputError(f"tie '{ft.name}': unknown dependent solid part '{ft.dependent_part}'")
+            dn = np.asarray(ft.dependent_nodes, dtype=np.int64)
+            with stage(f"tying the wall's stub ({len(dn)} nodes) to the base's wall ring ({len(ring)} lines)"):
+                T, foot_info[ft.name] = foot_tie.apply_solid(T, ft, part.points, dp.points[dn], ring_rows,
+                                                             offsets[dp.name] + 3 * dn[:, None] + np.arange(3))
+            continue
         with stage(f"tying the wall's foot ({len(ft.shell_nodes)} nodes) to the base's wall ring ({len(ring)} lines)"):
             T, foot_info[ft.name] = foot_tie.apply(T, shell_mesh, ft, part.points, ring_rows, n_shell,
                                                    rigid_ring=foot_rigid_ring)

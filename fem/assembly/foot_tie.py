@@ -222,6 +222,93 @@ def foot_map(shell_mesh, tie, part_points: np.ndarray, rigid_ring: bool = True):
     return F, info
 
 
+def solid_map(tie, part_points: np.ndarray, dep_points: np.ndarray):
+    """A solid part standing on the ring (the wall's own stub, ``tie.dependent_nodes`` at
+    ``dep_points`` (K, 3)): each dependent node follows the ring faces' field at its point,
+    u(X_k) = Σ_a N_a(ξ_k, η_k) u_a (3 DOFs per node, isoparametric interpolation on the face that
+    holds the point's angle; (ξ, η) as in ``locate``, radial extrapolation up to
+    ``MAX_RADIAL_EXTRAPOLATION`` for µm-moved points). Returns (F (3K × 9L) sparse on the lines'
+    free coordinates 9j + 3·level + c, as ``free_line_maps``; info). Exact for every motion the
+    faces represent; where the points coincide with ring nodes, F merges them (N_a = δ)."""
+    from gyrofem.fem.elements.shell_basis import shape_functions
+    ring = np.asarray(tie.ring_nodes, np.int64)
+    L = len(ring)
+    line_of = {int(ring[j, lev]): (j, lev) for j in range(L) for lev in range(3)}
+    faces = np.asarray(tie.faces, np.int64)
+    if not all(int(n) in line_of for n in faces.ravel()):
+        raise GyrofemInputError(f"tie '{tie.name}': a face node is not on a ring line")
+    face_line = np.vectorize(lambda n: line_of[int(n)][0])(faces)
+    face_lev = np.vectorize(lambda n: line_of[int(n)][1])(faces)
+    scale = float(np.abs(part_points).max())
+    z_off = float(np.abs(dep_points[:, 2] - part_points[ring[:, 1], 2].mean()).max())
+    if z_off > 1e-9 * scale:
+        raise GyrofemInputError(f"tie '{tie.name}': the stub's bottom is {z_off:.3g} m off the base's top face")
+    face, xi, eta, ang_axis = locate(dep_points[:, :2], faces, part_points[:, :2])
+    lc = np.stack([xi, eta], axis=1)
+    ax = ang_axis[face]
+    ang = np.abs(lc[np.arange(len(dep_points)), ax])
+    rad = np.abs(lc[np.arange(len(dep_points)), 1 - ax])
+    if ang.max() > 1 + ANGULAR_TOL:
+        raise GyrofemInputError(f"tie '{tie.name}': a stub node falls between the base's faces")
+    if rad.max() > 1 + MAX_RADIAL_EXTRAPOLATION:
+        raise GyrofemInputError(f"tie '{tie.name}': the stub lies outside the base's wall ring by "
+                                f"{(rad.max() - 1):.3g} of its half-width (more than {MAX_RADIAL_EXTRAPOLATION})")
+    N, _, _ = shape_functions(xi, eta)                                  # (K, 9)
+    K = len(dep_points)
+    col = 9 * face_line[face] + 3 * face_lev[face]                      # (K, 9)
+    rows = (3 * np.arange(K)[:, None, None] + np.arange(3)[None, None, :]) * np.ones((1, 9, 1), np.int64)
+    cols = col[:, :, None] + np.arange(3)[None, None, :]
+    vals = np.repeat(N[:, :, None], 3, axis=2)
+    F = sp.csr_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * K, 9 * L))
+    F.sum_duplicates()
+    F.eliminate_zeros()
+    node_hit = np.isclose(np.abs(lc), 1.0, atol=1e-9) | np.isclose(lc, 0.0, atol=1e-9)
+    th_d = np.arctan2(dep_points[:, 1], dep_points[:, 0])
+    gap = np.abs((np.asarray(tie.line_theta)[:, None] - th_d[None, :] + np.pi) % (2 * np.pi) - np.pi).min(axis=1)
+    info = {"angular_excess": float(max(ang.max() - 1.0, 0.0)), "radial_excess": float(max(rad.max() - 1.0, 0.0)),
+            "stretch_misfit": 0.0, "coincident": bool(node_hit.all()), "foot_nodes": int(K), "lines": int(L),
+            "lines_without_foot_node": int(np.sum(gap > 1e-9)), "dependent": "solid"}
+    return F, info
+
+
+def _plain_columns(T, rows, what, name):
+    """The column each of ``rows`` copies (each row must be a plain copy of one column of T)."""
+    nnz = np.diff(T.indptr)[rows]
+    if np.any(nnz != 1) or not np.allclose(T.data[T.indptr[rows]], 1.0, rtol=0, atol=1e-15):
+        raise GyrofemInputError(f"tie '{name}': the {what} carries another constraint (a support or tie)")
+    return T.indices[T.indptr[rows]]
+
+
+def apply_solid(T: sp.csr_matrix, tie, part_points: np.ndarray, dep_points: np.ndarray, ring_rows: np.ndarray,
+                dep_rows: np.ndarray):
+    """T → T' with the dependent solid nodes' columns eliminated by ``solid_map`` (the ring keeps
+    its own columns). ``ring_rows`` (L, 3, 3) and ``dep_rows`` (K, 3): physical rows."""
+    T = sp.csr_matrix(T)
+    c_ring = _plain_columns(T, np.asarray(ring_rows, np.int64).ravel(), "base's wall ring", tie.name)
+    c_dep = _plain_columns(T, np.asarray(dep_rows, np.int64).ravel(), "stub's bottom", tie.name)
+    n = T.shape[1]
+    # stub nodes glued to coincident ring nodes already (fem/assembly/assemble.py glues coincident
+    # steel nodes of solid parts) keep that: it is the interpolation's own result there (N_a = δ)
+    glued = np.isin(c_dep, c_ring)
+    dep = np.zeros(n, bool)
+    dep[c_dep[~glued]] = True
+    if dep.sum() != np.count_nonzero(~glued):
+        raise GyrofemInputError(f"tie '{tie.name}': stub DOFs share a column")
+    F, info = solid_map(tie, part_points, dep_points)
+    info["glued"] = int(np.count_nonzero(glued))
+    F = F[np.flatnonzero(~glued)]
+    c_dep = c_dep[~glued]
+    kept = np.flatnonzero(~dep)
+    new_of = -np.ones(n, np.int64)
+    new_of[kept] = np.arange(kept.size)
+    Fc = F.tocoo()
+    S = sp.csr_matrix((np.concatenate([np.ones(kept.size), Fc.data]),
+                       (np.concatenate([kept, c_dep[Fc.row]]), np.concatenate([np.arange(kept.size),
+                                                                               new_of[c_ring[Fc.col]]]))),
+                      shape=(n, kept.size))
+    return (T @ S).tocsr(), info
+
+
 def apply(T: sp.csr_matrix, shell_mesh, tie, part_points: np.ndarray, ring_rows: np.ndarray, n_shell: int,
           rigid_ring: bool = True):
     """T (n_phys × n) → T' (n_phys × n') with the ring's and the foot's columns replaced by the lines'

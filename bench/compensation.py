@@ -64,7 +64,9 @@ def bench_calibration() -> dict:
     from gyrofem.studies.measured import load_measurements_text
     ref = (ROOT / "cases" / "reference_vcg.toml").read_text(encoding="utf-8")
     for a, b in {"n_circumferential = 40": "n_circumferential = 24", "n_axial = 12": "n_axial = 6",
-                 "base_radial_elements = 4": "base_radial_elements = 2", "disk_axial_elements = 6": "disk_axial_elements = 2",
+                 "base_radial_elements = 8": "base_radial_elements = 2", "disk_axial_elements = 12": "disk_axial_elements = 2",
+                 "stem_axial_elements = 4": "stem_axial_elements = 2", "stem_radial_elements = 4": "stem_radial_elements = 1",
+                 "corner_radial_elements = 4": "corner_radial_elements = 0", "foot_stub_layers = 4": "foot_stub_layers = 0",
                  'model = "superelement"': 'model = "solid"',
                  "quality_factor = 2400.0": "tau_1 = 20.0\ntau_2 = 21.0\naxis_deg = 30.0"}.items():
         ref = ref.replace(a, b)

@@ -298,9 +298,17 @@ def run_case(path, out: Path, points: int, check: int = 3, repeat: int = 1, n_mo
 #: base mesh keys of the convergence study (meshes/base.py): the directions refined one at a time
 BASE_KEYS = ("base_radial_elements", "disk_axial_elements", "stem_axial_elements", "stem_radial_elements",
              "corner_radial_elements")
-#: rows (name, {key: value}) of the default study: the case's mesh, each direction refined alone,
-#: then all directions together (×1.5, ×2 of every count)
-BASE_SEQUENCE = None
+
+def _level(L: int, **over) -> dict:
+    """Counts of the study's family L = (2L, 3L, L, L, L) (meshes/base.py docstring)."""
+    return {**dict(zip(BASE_KEYS, (2 * L, 3 * L, L, L, L))), **over}
+
+
+#: rows (name, {key: value}) of the default study (meshes/base.py docstring): each direction
+#: doubled alone at L2, then the family L1 … L4 (every direction together; Richardson on L2-L4)
+BASE_SEQUENCE = ((("L2", _level(2)),)
+                 + tuple((f"L2 {k} x2", _level(2, **{k: 2 * _level(2)[k]})) for k in BASE_KEYS)
+                 + tuple((f"L{L}", _level(L)) for L in (1, 3, 4)))
 
 
 def device_modes(ms) -> dict:
@@ -321,11 +329,11 @@ def _peak_rss_gb() -> float:
 def base_convergence(path, sequence=None, n_modes: int = 16, model: str = "solid",
                      rigid_ring: bool = True) -> list[dict]:
     """n = 1, n = 2 (and its Bryan factor) and torsion of the case for each base mesh of
-    ``sequence`` ((name, {mesh key: value}) rows applied over the case's mesh; default: the case's
-    mesh, each direction of ``BASE_KEYS`` doubled alone, then all together ×1.5 and ×2), the wall
-    grid as in the case. ``model``: "solid" (the full base, no generation pass: the cheaper path
-    when every row is a new base mesh) or "superelement". Per row: DOFs, wall and CPU s, peak RSS of
-    the process so far [GB]."""
+    ``sequence`` ((name, {mesh key: value}) rows applied over the case's mesh; default
+    ``BASE_SEQUENCE``), the wall grid and the foot stub as in the case. ``model``: "solid" (the
+    full base, no generation pass: the cheaper path when every row is a new base mesh) or
+    "superelement". Per row: DOFs, wall and CPU s, peak RSS of the process so far [GB]; with the
+    default sequence the Richardson limits of L2-L3-L4 are printed at the end."""
     from dataclasses import replace
     from gyrofem.fem.assembly.assemble import assemble
     from gyrofem.fem.case import load_case
@@ -333,10 +341,8 @@ def base_convergence(path, sequence=None, n_modes: int = 16, model: str = "solid
     from gyrofem.fem.solvers.harmonic import mode_geometry
     case = load_case(path)
     case = replace(case, base=replace(case.base, model=model))
-    m0 = {k: getattr(case.mesh, k) for k in BASE_KEYS}
-    if sequence is None:
-        sequence = [("case", {})] + [(f"{k} x2", {k: max(2 * m0[k], 1)}) for k in BASE_KEYS]
-        sequence += [(f"all x{r:g}", {k: max(int(round(r * m0[k])), 1) for k in BASE_KEYS}) for r in (1.5, 2.0)]
+    default = sequence is None
+    sequence = BASE_SEQUENCE if default else sequence
     rows = []
     for name, over in sequence:
         c = replace(case, mesh=replace(case.mesh, **over))
@@ -354,6 +360,12 @@ def base_convergence(path, sequence=None, n_modes: int = 16, model: str = "solid
               f"{row['torsion_hz']:.2f} Hz  Bryan {row['bryan_factor']:.6f}; {row['wall_s']:.1f} s wall, "
               f"{row['cpu_s']:.1f} s CPU, peak {row['peak_rss_gb']:.2f} GB", flush=True)
         del model_, ms, pair
+    if default:
+        by = {r["name"]: r for r in rows}
+        for q in ("n2_hz", "n1_hz", "torsion_hz", "bryan_factor"):
+            ext = richardson([by[f"L{L}"][q] for L in (2, 3, 4)], [1 / 2, 1 / 3, 1 / 4])
+            rows.append({"name": f"Richardson L2-L3-L4 {q}", **ext})
+            print(f"  Richardson L2-L3-L4 {q}: limit {ext['limit']}, observed order {ext['order']}", flush=True)
     return rows
 
 

@@ -16,8 +16,10 @@ import pytest
 os.environ.setdefault("GYROFEM_QUIET", "1")
 ROOT = Path(__file__).resolve().parent.parent
 COARSEST = {"n_circumferential = 40": "n_circumferential = 16", "n_axial = 12": "n_axial = 4",
-            "base_radial_elements = 4": "base_radial_elements = 1", "disk_axial_elements = 6": "disk_axial_elements = 1",
-            "stem_axial_elements = 2": "stem_axial_elements = 1", 'model = "superelement"': 'model = "solid"',
+            "base_radial_elements = 8": "base_radial_elements = 1", "disk_axial_elements = 12": "disk_axial_elements = 1",
+            "stem_axial_elements = 4": "stem_axial_elements = 1", "stem_radial_elements = 4": "stem_radial_elements = 1",
+            "corner_radial_elements = 4": "corner_radial_elements = 0", "foot_stub_layers = 4": "foot_stub_layers = 0",
+            'model = "superelement"': 'model = "solid"',
             "quality_factor = 2400.0": "tau_1 = 25.0\ntau_2 = 25.5\naxis_deg = 0.0"}
 TRUTH = ("\n[materials.steel]\nyoungs_modulus = 214.2e9\n[materials.\"PZT-5A\"]\ne31_scale = 0.85\n"
          "[[imperfections.point_masses]]\nmass = 0.7e-6\ntheta_deg = 33.0\n")

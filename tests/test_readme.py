@@ -25,7 +25,7 @@ PLACEHOLDERS = {"CASE.toml": "cases/point_mass.toml", "DIR": "misplaced_out", "c
 
 
 COARSE = {"n_circumferential": 16, "n_axial": 4, "base_radial_elements": 2, "disk_axial_elements": 2,
-          "stem_axial_elements": 1}
+          "stem_axial_elements": 1, "stem_radial_elements": 1, "corner_radial_elements": 0}
 
 
 def coarse(text: str) -> str:

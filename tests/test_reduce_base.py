@@ -27,7 +27,8 @@ from gyrofem.validation import references as ref
 pytestmark = pytest.mark.slow
 TOL = ref.REDUCE_TOLERANCES
 Q_FACTOR = 2400.0
-MESH = dict(n_circumferential=24, n_axial=6, base_radial_elements=2, disk_axial_elements=2)
+MESH = dict(n_circumferential=24, n_axial=6, base_radial_elements=2, disk_axial_elements=2, stem_axial_elements=2,
+            stem_radial_elements=1, corner_radial_elements=0)
 
 
 @pytest.fixture(scope="module")

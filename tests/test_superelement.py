@@ -20,7 +20,8 @@ import pytest
 import scipy.sparse as sp
 
 os.environ.setdefault("GYROFEM_QUIET", "1")
-MESH = dict(n_circumferential=24, n_axial=6, base_radial_elements=2, disk_axial_elements=2)
+MESH = dict(n_circumferential=24, n_axial=6, base_radial_elements=2, disk_axial_elements=2, stem_axial_elements=2,
+            stem_radial_elements=1, corner_radial_elements=0)
 
 
 @pytest.fixture(scope="module")
@@ -363,9 +364,10 @@ def test_ovality_on_one_base_design(coarse):
     assert abs(a["frequency_split_hz"] - b["frequency_split_hz"]) < 1e-5 * b["frequencies_hz"][0]
 
 
-@pytest.mark.xfail(strict=True, reason="the base design is nominal: its wall ring and rim keep the nominal radii, "
-                   "the conforming solid base's follow h(θ) (µm), and the singular junction makes the split sensitive "
-                   "to that: 13 % (coarse; 18 % at the default mesh; the distributing variant likewise) — open")
+@pytest.mark.xfail(strict=True, reason="the conforming solid reference is another device: its base's rim and wall "
+                   "ring follow h(θ) (µm) and split the pair by themselves (test_thickness_harmonic_gap_is_the_"
+                   "reference_bases_own_harmonic); the base design is nominal: +11 % split with the wall's stub "
+                   "(coarse; +13 % with the shell's foot on the disk)")
 def test_thickness_harmonic_on_one_base_design(coarse):
     """1 % order-4 thickness harmonic at 10°: split within 1 % and mode angle within 0.1° of the
     conforming solid base (the must-show; not met: measured 26.45 vs 23.41 Hz, 0.15°)."""
@@ -377,3 +379,46 @@ def test_thickness_harmonic_on_one_base_design(coarse):
     np.testing.assert_allclose(a["frequencies_hz"], b["frequencies_hz"], rtol=1e-4)
     assert a["frequency_split_hz"] == pytest.approx(b["frequency_split_hz"], rel=1e-2)
     assert a["mode_angle_deg"] == pytest.approx(b["mode_angle_deg"], abs=0.1)
+
+
+def test_thickness_harmonic_gap_is_the_reference_bases_own_harmonic(coarse):
+    """Why the 1 % order-4 thickness harmonic's split differs from the conforming solid base
+    (the xfail above): that reference's base is meshed on the harmonic wall's foot, so its rim and
+    wall ring carry the harmonic too (±2.5 µm). By first-order perturbation theory the splits of
+    two small perturbations of a degenerate pair add as vectors s·e^{i 2n θ} (θ the lower mode's
+    antinode). Measured on one solid-base model each: X = harmonic wall on the harmonic base
+    (the reference), Y = harmonic wall on the nominal base (the one-base-design model, here
+    with the base solid, not condensed), Z = nominal wall on the harmonic base. X = Y + Z to 1 %
+    of |X|: the whole gap is the reference base's own harmonic (|Z| ≈ 11 % of |X|), not the tie."""
+    import math
+
+    from gyrofem import meshes
+    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.fem.case import Imperfections, ThicknessHarmonic
+    from gyrofem.fem.solvers.modal import modal_analysis
+    from gyrofem.meshes import base as bm
+    from gyrofem.meshes.types import FootTie
+    nom = coarse["case"]
+    harm = dataclasses.replace(nom, imperfections=Imperfections(
+        thickness_harmonics=(ThicknessHarmonic(4, 0.01, math.radians(10.0)),)))
+    solid = lambda c: dataclasses.replace(c, base=dataclasses.replace(c.base, model="solid"))   # noqa: E731
+    m_h, m_n = meshes.build(harm), meshes.build(nom)            # superelement meshes: the wall's own stub
+
+    def on_base_of(mesh, src):
+        """mesh's wall and stub on a base meshed on src's stub bottom (the harmonic foot)."""
+        stub = next(p for p in src.solids if p.name == "foot_stub")
+        bot = stub.points[np.asarray(src.foot_ties[0].dependent_nodes).reshape(-1, 3)]
+        part, ring, faces, _ = bm._base_part(nom, bot[:, 0, :2], bot[:, 1, :2], bot[:, 2, :2])
+        tie = dataclasses.replace(mesh.foot_ties[0], ring_nodes=ring, faces=faces,
+                                  line_theta=np.arctan2(bot[:, 1, 1], bot[:, 1, 0]),
+                                  line_thickness=np.linalg.norm(bot[:, 2] - bot[:, 0], axis=1))
+        return dataclasses.replace(mesh, solids=tuple(p for p in mesh.solids if p.name != "base") + (part,),
+                                   foot_ties=(tie,))
+    split = {}
+    for name, mesh, case in (("X", on_base_of(m_h, m_h), harm), ("Y", m_h, harm), ("Z", on_base_of(m_n, m_h), nom)):
+        c = solid(case)
+        r = modal_analysis(c, mesh, assemble(mesh, c), n_modes=16)[2]
+        split[name] = r["frequency_split_hz"] * np.exp(4j * math.radians(r["mode_angle_deg"]))
+    X, Y, Z = split["X"], split["Y"], split["Z"]
+    assert abs(Z) > 0.05 * abs(X)                               # the reference base's own share is not small
+    assert abs(X - (Y + Z)) < 0.01 * abs(X)

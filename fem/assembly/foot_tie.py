@@ -44,6 +44,14 @@ Kinematics (units: m; a :class:`meshes.types.FootTie` carries the data):
 The transformation is applied after the other constraints (fem/assembly/assemble.py): the columns of the
 ring's and the foot's DOFs are replaced by the lines' coordinates q.
 
+**A solid dependent side** (``tie.dependent_part``: the wall's own solid stub standing on the base,
+meshes.base.build_wall_stub; the default junction): each stub bottom node follows the ring faces'
+field at its own point, u(X) = Σ_a N_a(ξ, η) u_a (``solid_map``; 3 DOFs per node, the ring not
+rigidified, no fit: exact for every field the faces represent, extrapolated across the ring by
+at most ``MAX_RADIAL_EXTRAPOLATION`` for µm-moved stub points). Where the nodes coincide it is the
+merge of the two meshes (N_a = δ), the conforming model. The singular corner is then inside the
+3-D solids (the stub's foot on the disk), not at the edges of a rigid strip.
+
 Accuracy (measured; the junction is the rigid strip under the foot, a stress singularity, so its
 discretisation matters): every base line should carry a foot node — then the tie is exact (the
 perfect wall: the conforming tie to 1e-14) or, with extra foot nodes between the lines (a point

@@ -415,7 +415,7 @@ def imperfection_sequence(path, runs: int = 10, n_modes: int = 16, repeat: int =
     _, m1, p1, _, _, warm = min(warms, key=lambda r: r[5]["total_wall_s"])
     rec["perfect"] = {"dofs": int(m1.ndof), "cold_wall_s": cold["total_wall_s"], "cold_cpu_s": cold["total_cpu_s"],
                       "warm_wall_s": warm["total_wall_s"], "warm_cpu_s": warm["total_cpu_s"],
-                      "generation_s": m0.info.superelements["base"]["generation_s"],
+                      "generation_s": m0.info.superelements["base"].generation_s,
                       "n2_hz": list(p1.frequencies_hz), "bryan_factor": p1.bryan_factor}
     print(f"  perfect device: {m1.ndof} DOFs, cold {cold['total_wall_s']:.2f} s, warm {warm['total_wall_s']:.2f} s wall "
           f"({warm['total_cpu_s']:.2f} s CPU)", flush=True)
@@ -429,7 +429,7 @@ def imperfection_sequence(path, runs: int = 10, n_modes: int = 16, repeat: int =
         _, m, p, _, _, info = min(tries, key=lambda r: r[5]["total_wall_s"])
         se = tries[0][1].info.superelements["base"]
         row = {"mass_deg": 7.0 + 31.0 * i, "harmonic_order": 2 + i % 4, "harmonic_phase_deg": 13.0 * i,
-               "dofs": int(m.ndof), "cache_hit": bool(se["cache_hit"]), "wall_s": info["total_wall_s"],
+               "dofs": int(m.ndof), "cache_hit": bool(se.cache_hit), "wall_s": info["total_wall_s"],
                "cpu_s": info["total_cpu_s"], "first_try_wall_s": tries[0][5]["total_wall_s"],
                "over_perfect_wall": info["total_wall_s"] / warm["total_wall_s"],
                "over_perfect_cpu": info["total_cpu_s"] / warm["total_cpu_s"], "n2_hz": list(p.frequencies_hz),

@@ -31,7 +31,7 @@ from pathlib import Path
 from gyrofem.fem.errors import GyrofemInputError
 
 #: default limit of the mesh DOF count (before ties and condensation); raise it with
-#: ``[analysis] max_dofs`` or ``--max-dofs``. The reference device has 72 355 mesh DOFs.
+#: ``[analysis] max_dofs`` or ``--max-dofs``. The reference device has 225 331 mesh DOFs.
 DEFAULT_MAX_DOFS = 400_000
 #: peak memory per mesh DOF of the direct solves [bytes]: measured 3.1 GB for the reference device
 #: with the full solid base (69k DOFs, 2 cores); an estimate for the message, not a limit
@@ -127,7 +127,7 @@ def estimate_dofs(case) -> int:
     (2 N_θ)(2 n_radial + 1)(2 (n_disk + n_stem) + 1) nodes × 3 on the wall's θ lattice; each plate
     at least (2 p + 1)²·(2 t + 1) nodes × 4 (p = patch_elements, t = ceramic_thickness_elements).
     Refinement at flats, plates and point masses only adds nodes, so this never exceeds the
-    mesh's count (reference device: 31 200 estimated, 72 355 meshed)."""
+    mesh's count (reference device: 147 040 estimated, 225 331 meshed)."""
     m = case.mesh
     nt, nz = int(m.n_circumferential), int(m.n_axial)
     dofs = 5 * (2 * nt) * (2 * nz + 1)

@@ -112,7 +112,7 @@ def test_superelement_device_equals_the_solid_base_device(coarse):
     off = se[0].info.part_offsets["base"]
     u_se = recover(sobj, base.points, base.elements, se[0].T[off:off + sobj.ndof] @ se[5])[:, 0]
     np.testing.assert_allclose(u_se, u_solid, rtol=0, atol=1e-5 * np.abs(u_solid).max())
-    assert se[0].ndof < 0.5 * solid[0].ndof
+    assert solid[0].ndof - se[0].ndof > 0.5 * 3 * len(base.points)     # most of the base's DOFs are condensed
     info = se[0].info.superelements["base"]
     assert info.symmetry_order == 8 and info.modes > 0 and max(info.mode_frequencies_hz) < 2e5
     # statics: the Craig–Bampton basis contains the exact static condensation

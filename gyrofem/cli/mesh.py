@@ -37,7 +37,9 @@ def summary(mesh, case) -> dict:
                    and all(s["min_jacobian"] > 0 for s in checks["solids"].values()),
                    "tie_gap_m": checks["tie_gap"]},
         "ties": {t.name: int(len(t.solid_nodes)) for t in mesh.ties},
-        "foot_ties": {t.name: {"foot_nodes": int(len(t.shell_nodes)), "base_lines": int(len(t.ring_nodes))}
+        "foot_ties": {t.name: {"foot_nodes": int(len(t.shell_nodes)), "base_lines": int(len(t.ring_nodes)),
+                               **({"stub_nodes": int(len(t.dependent_nodes)), "stub_part": t.dependent_part}
+                                  if t.dependent_part else {})}
                       for t in mesh.foot_ties},
         "point_masses": len(mesh.point_masses),
     }

@@ -20,7 +20,8 @@ import pytest
 import scipy.sparse as sp
 
 os.environ.setdefault("GYROFEM_QUIET", "1")
-MESH = dict(n_circumferential=24, n_axial=6, base_radial_elements=2, disk_axial_elements=2)
+MESH = dict(n_circumferential=24, n_axial=6, base_radial_elements=2, disk_axial_elements=2, stem_axial_elements=2,
+            stem_radial_elements=1, corner_radial_elements=0)
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +112,7 @@ def test_superelement_device_equals_the_solid_base_device(coarse):
     off = se[0].info.part_offsets["base"]
     u_se = recover(sobj, base.points, base.elements, se[0].T[off:off + sobj.ndof] @ se[5])[:, 0]
     np.testing.assert_allclose(u_se, u_solid, rtol=0, atol=1e-5 * np.abs(u_solid).max())
-    assert se[0].ndof < 0.5 * solid[0].ndof
+    assert solid[0].ndof - se[0].ndof > 0.5 * 3 * len(base.points)     # most of the base's DOFs are condensed
     info = se[0].info.superelements["base"]
     assert info.symmetry_order == 8 and info.modes > 0 and max(info.mode_frequencies_hz) < 2e5
     # statics: the Craig–Bampton basis contains the exact static condensation
@@ -181,6 +182,47 @@ def test_symmetry_detection_rejects_a_perturbed_mesh(coarse):
     assert S.symmetry_order(pts, coarse["base"].elements)[0] < 8
 
 
+def _without_stub(case):
+    """The case with the shell's foot standing on the base (no solid wall stub): the same base design."""
+    return dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, foot_stub_layers=0, foot_stub_height=0.0))
+
+
+def test_stub_tie_merges_coincident_nodes_and_moves_rigidly(coarse):
+    """The wall's solid stub on the base (fem/assembly/foot_tie.py ``solid_map``): on the perfect
+    device every stub bottom node coincides with a ring node and the map is that selection
+    (one weight 1 per DOF, to 1e-12); on a wall with a 1 % thickness harmonic (stub points µm off
+    the nominal ring) a rigid motion of the ring, t + w × x, moves every stub node by t + w × x
+    at its own point (1e-12: quad9 interpolation is exact for affine fields, extrapolated too)."""
+    import math
+
+    from gyrofem import meshes
+    from gyrofem.fem.assembly import foot_tie
+    from gyrofem.fem.case import Imperfections, ThicknessHarmonic
+    base = coarse["base"]
+    ft = coarse["mesh"].foot_ties[0]
+    stub = next(p for p in coarse["mesh"].solids if p.name == ft.dependent_part)
+    F, info = foot_tie.solid_map(ft, base.points, stub.points[ft.dependent_nodes])
+    assert info["coincident"] and F.shape == (3 * len(ft.dependent_nodes), 9 * len(ft.ring_nodes))
+    Fd = F.toarray()
+    assert np.allclose(np.sort(np.abs(Fd), axis=1)[:, -1], 1.0, rtol=0, atol=1e-12)
+    assert np.abs(Fd).sum(axis=1).max() < 1 + 1e-11
+    ring_pts = base.points[ft.ring_nodes]
+    np.testing.assert_allclose((F @ ring_pts.reshape(-1)).reshape(-1, 3), stub.points[ft.dependent_nodes], atol=1e-15)
+    case = dataclasses.replace(coarse["case"], imperfections=Imperfections(
+        thickness_harmonics=(ThicknessHarmonic(4, 0.01, math.radians(10.0)),)))
+    mesh = meshes.build(case)
+    ft = mesh.foot_ties[0]
+    stub = next(p for p in mesh.solids if p.name == ft.dependent_part)
+    x = stub.points[ft.dependent_nodes]
+    F, info = foot_tie.solid_map(ft, base.points, x)
+    assert not info["coincident"] and 0 < info["radial_excess"] < 0.05
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        t, w = rng.standard_normal(3) * 1e-6, rng.standard_normal(3) * 1e-4
+        u = F @ (t + np.cross(w, ring_pts)).reshape(-1)
+        np.testing.assert_allclose(u.reshape(-1, 3), t + np.cross(w, x), rtol=0, atol=1e-12 * np.abs(u).max())
+
+
 def test_nonconforming_tie_reproduces_the_conforming_tie(coarse):
     """Perfect device: the wall's foot coincides with the base's own ring lines, so the
     non-conforming foot tie (fem/assembly/foot_tie.py) must give the same model as the rigid three-point
@@ -189,8 +231,10 @@ def test_nonconforming_tie_reproduces_the_conforming_tie(coarse):
     from gyrofem.fem.assembly.assemble import assemble
     from gyrofem.fem.solvers.harmonic import StructuralDamping, analyse_sweep
     from gyrofem.fem.solvers.modal import modal_analysis
+    from gyrofem import meshes
     from gyrofem.meshes.base import conforming_tie
-    case, mesh = coarse["case"], coarse["mesh"]
+    case = _without_stub(coarse["case"])          # the shell's foot on the base (the same base design)
+    mesh = meshes.build(case)
     ft = mesh.foot_ties[0]
     conf = dataclasses.replace(mesh, ties=mesh.ties + (conforming_tie(ft, mesh.shell, coarse["base"]),), foot_ties=())
     out = {}
@@ -216,9 +260,10 @@ def test_foot_tie_supports_every_foot_point_on_a_shifted_lattice(coarse):
     1e-12) — the interpolation is exact for the fields the quadratic faces represent."""
     import math
 
+    from gyrofem import meshes
     from gyrofem.fem.assembly import foot_tie
     from gyrofem.fem.elements.shell import DOFS_PER_NODE, surface_point_map
-    mesh, base = coarse["mesh"], coarse["base"]
+    mesh, base = meshes.build(_without_stub(coarse["case"])), coarse["base"]
     a = math.radians(1.9)
     R = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1.0]])
     shell = dataclasses.replace(mesh.shell, top=mesh.shell.top @ R.T, bottom=mesh.shell.bottom @ R.T)
@@ -319,9 +364,10 @@ def test_ovality_on_one_base_design(coarse):
     assert abs(a["frequency_split_hz"] - b["frequency_split_hz"]) < 1e-5 * b["frequencies_hz"][0]
 
 
-@pytest.mark.xfail(strict=True, reason="the base design is nominal: its wall ring and rim keep the nominal radii, "
-                   "the conforming solid base's follow h(θ) (µm), and the singular junction makes the split sensitive "
-                   "to that: 13 % (coarse; 18 % at the default mesh; the distributing variant likewise) — open")
+@pytest.mark.xfail(strict=True, reason="the conforming solid reference is another device: its base's rim and wall "
+                   "ring follow h(θ) (µm) and split the pair by themselves (test_thickness_harmonic_gap_is_the_"
+                   "reference_bases_own_harmonic); the base design is nominal: +11 % split with the wall's stub "
+                   "(coarse; +13 % with the shell's foot on the disk)")
 def test_thickness_harmonic_on_one_base_design(coarse):
     """1 % order-4 thickness harmonic at 10°: split within 1 % and mode angle within 0.1° of the
     conforming solid base (the must-show; not met: measured 26.45 vs 23.41 Hz, 0.15°)."""
@@ -333,3 +379,46 @@ def test_thickness_harmonic_on_one_base_design(coarse):
     np.testing.assert_allclose(a["frequencies_hz"], b["frequencies_hz"], rtol=1e-4)
     assert a["frequency_split_hz"] == pytest.approx(b["frequency_split_hz"], rel=1e-2)
     assert a["mode_angle_deg"] == pytest.approx(b["mode_angle_deg"], abs=0.1)
+
+
+def test_thickness_harmonic_gap_is_the_reference_bases_own_harmonic(coarse):
+    """Why the 1 % order-4 thickness harmonic's split differs from the conforming solid base
+    (the xfail above): that reference's base is meshed on the harmonic wall's foot, so its rim and
+    wall ring carry the harmonic too (±2.5 µm). By first-order perturbation theory the splits of
+    two small perturbations of a degenerate pair add as vectors s·e^{i 2n θ} (θ the lower mode's
+    antinode). Measured on one solid-base model each: X = harmonic wall on the harmonic base
+    (the reference), Y = harmonic wall on the nominal base (the one-base-design model, here
+    with the base solid, not condensed), Z = nominal wall on the harmonic base. X = Y + Z to 1 %
+    of |X|: the whole gap is the reference base's own harmonic (|Z| ≈ 11 % of |X|), not the tie."""
+    import math
+
+    from gyrofem import meshes
+    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.fem.case import Imperfections, ThicknessHarmonic
+    from gyrofem.fem.solvers.modal import modal_analysis
+    from gyrofem.meshes import base as bm
+    from gyrofem.meshes.types import FootTie
+    nom = coarse["case"]
+    harm = dataclasses.replace(nom, imperfections=Imperfections(
+        thickness_harmonics=(ThicknessHarmonic(4, 0.01, math.radians(10.0)),)))
+    solid = lambda c: dataclasses.replace(c, base=dataclasses.replace(c.base, model="solid"))   # noqa: E731
+    m_h, m_n = meshes.build(harm), meshes.build(nom)            # superelement meshes: the wall's own stub
+
+    def on_base_of(mesh, src):
+        """mesh's wall and stub on a base meshed on src's stub bottom (the harmonic foot)."""
+        stub = next(p for p in src.solids if p.name == "foot_stub")
+        bot = stub.points[np.asarray(src.foot_ties[0].dependent_nodes).reshape(-1, 3)]
+        part, ring, faces, _ = bm._base_part(nom, bot[:, 0, :2], bot[:, 1, :2], bot[:, 2, :2])
+        tie = dataclasses.replace(mesh.foot_ties[0], ring_nodes=ring, faces=faces,
+                                  line_theta=np.arctan2(bot[:, 1, 1], bot[:, 1, 0]),
+                                  line_thickness=np.linalg.norm(bot[:, 2] - bot[:, 0], axis=1))
+        return dataclasses.replace(mesh, solids=tuple(p for p in mesh.solids if p.name != "base") + (part,),
+                                   foot_ties=(tie,))
+    split = {}
+    for name, mesh, case in (("X", on_base_of(m_h, m_h), harm), ("Y", m_h, harm), ("Z", on_base_of(m_n, m_h), nom)):
+        c = solid(case)
+        r = modal_analysis(c, mesh, assemble(mesh, c), n_modes=16)[2]
+        split[name] = r["frequency_split_hz"] * np.exp(4j * math.radians(r["mode_angle_deg"]))
+    X, Y, Z = split["X"], split["Y"], split["Z"]
+    assert abs(Z) > 0.05 * abs(X)                               # the reference base's own share is not small
+    assert abs(X - (Y + Z)) < 0.01 * abs(X)

@@ -391,8 +391,9 @@ def _constraint_transform(phys: _Physical, resonator_mesh, case) -> sp.csr_matri
 
 
 def _apply_foot_ties(T, phys: _Physical, resonator_mesh, foot_ties, rigid_ring: bool):
-    """Step 6: the non-conforming shell-foot ties (:mod:`fem.assembly.foot_tie`), applied after the
-    other constraints; returns (T, statistics per tie)."""
+    """Step 6: the non-conforming foot ties (:mod:`fem.assembly.foot_tie`), applied after the other
+    constraints — the shell's foot, or the wall's solid stub (the tie's ``dependent_part``), on the
+    base's wall ring; returns (T, statistics per tie)."""
     from gyrofem.fem.assembly import foot_tie
     from gyrofem.fem.progress import log, stage
     parts = {p.name: p for p in resonator_mesh.solids}
@@ -408,6 +409,15 @@ def _apply_foot_ties(T, phys: _Physical, resonator_mesh, foot_ties, rigid_ring: 
             local[iface] = np.arange(len(iface))
             ring = local[ring]
         ring_rows = phys.offsets[part.name] + 3 * ring[:, :, None] + np.arange(3)
+        if ft.dependent_part:                # the wall's solid stub on the base (meshes.base.build_wall_stub)
+            dp = parts.get(ft.dependent_part)
+            if dp is None or dp.name in phys.superelements:
+                raise GyrofemInputError(f"tie '{ft.name}': unknown dependent solid part '{ft.dependent_part}'")
+            dn = np.asarray(ft.dependent_nodes, dtype=np.int64)
+            with stage(f"tying the wall's stub ({len(dn)} nodes) to the base's wall ring ({len(ring)} lines)"):
+                T, foot_info[ft.name] = foot_tie.apply_solid(T, ft, part.points, dp.points[dn], ring_rows,
+                                                             phys.offsets[dp.name] + 3 * dn[:, None] + np.arange(3))
+            continue
         with stage(f"tying the wall's foot ({len(ft.shell_nodes)} nodes) to the base's wall ring ({len(ring)} lines)"):
             T, foot_info[ft.name] = foot_tie.apply(T, resonator_mesh.shell, ft, part.points, ring_rows, phys.n_shell,
                                                    rigid_ring=rigid_ring)

@@ -13,7 +13,7 @@ import pytest
 from gyrofem.fem.case import load_case_text
 from gyrofem.studies import paths
 from gyrofem.studies.sampling import apply, sample_values
-from tolerance_cases import MASS, SMALL, SOBOL, case_text
+from tolerance_cases import MASS, SMALL, SOBOL, STEEL, case_text
 
 
 @pytest.fixture(scope="module")
@@ -44,6 +44,53 @@ def test_perturbation_matches_full_on_small_imperfections(small):
         d = math.remainder(pert["mode_angle_deg"] - full["mode_angle_deg"], 90.0)
         assert abs(d) < 0.5, (i, pert["mode_angle_deg"], full["mode_angle_deg"])
         assert pert["zro_ftr_deg_s"] == pytest.approx(full["zro_ftr_deg_s"], rel=0.05, abs=1e-4)
+
+
+def test_steel_scatter_times_plates_matches_full():
+    """The wall's E and ρ scattered by ±2 % with two misplaced plates: the split of a plate is
+    the small difference of the wall's and the plate's stiffness and mass changes, so the wall's
+    steel moves it by several % (without the steel × imperfection products, paths.py docstring,
+    the pair model is off by 7–8 % here; without their mode-shape part by 2.2 %); with them
+    within 0.5 % and 0.2° (measured 0.07 %)."""
+    import dataclasses
+    case = load_case_text(case_text(STEEL), "steel.toml")
+    sens = paths.sensitivity(case)
+    first_order = dataclasses.replace(sens, dKw=0 * sens.dKw, dMw=0 * sens.dMw, dKE=0 * sens.dKE, dKrho=0 * sens.dKrho)
+    names = [p.name for p in case.tolerances.parameters]
+    jE, jr = names.index("steel.youngs_modulus"), names.index("steel.density")
+    worst_first_order = 0.0
+    for i, (e, r) in enumerate(((0.02, -0.02), (-0.02, 0.02), (0.02, 0.02))):
+        v = sample_values(case, i)
+        v[jE], v[jr] = e, r
+        full = paths.full_sample(case, v)
+        pert = paths.perturbation_samples(sens, case, v[None])[0]
+        assert full["split_hz"] > 0.2
+        assert pert["split_hz"] == pytest.approx(full["split_hz"], rel=0.005), i
+        assert abs(math.remainder(pert["mode_angle_deg"] - full["mode_angle_deg"], 90.0)) < 0.2, i
+        lin = paths.perturbation_samples(first_order, case, v[None])[0]
+        worst_first_order = max(worst_first_order, abs(lin["split_hz"] / full["split_hz"] - 1.0))
+    assert worst_first_order > 0.02
+
+
+def test_steel_scatter_is_the_walls():
+    """[tolerances.steel] scatters the wall's material only: the base disk (same steel) keeps
+    its nominal constants, so one base superelement serves the whole study."""
+    from gyrofem.fem.case import embedded_case_path
+    text = open(embedded_case_path("reference_vcg.toml")).read() + STEEL
+    case = load_case_text(text, "ref_steel.toml")
+    v = np.zeros(len(case.tolerances.parameters))
+    names = [p.name for p in case.tolerances.parameters]
+    v[names.index("steel.youngs_modulus")] = 0.01
+    sc = apply(case, v)
+    nominal = case.material("steel")
+    assert sc.material("steel").youngs_modulus == nominal.youngs_modulus
+    assert sc.material(sc.base.material).youngs_modulus == nominal.youngs_modulus
+    assert sc.material("steel#wall").youngs_modulus == pytest.approx(1.01 * nominal.youngs_modulus, rel=1e-15)
+    from gyrofem import meshes
+    from gyrofem.studies.sampling import tag_plate_materials
+    mesh = tag_plate_materials(meshes.build(sc), sc)
+    assert mesh.shell.material == "steel#wall"
+    assert {p.material for p in mesh.solids if p.name == "base"} == {"steel"}
 
 
 def test_point_masses_match_full():

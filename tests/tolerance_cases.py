@@ -81,3 +81,15 @@ amplitude = {dist = "uniform", low = 0.0, high = 5e-4}
 order = 3
 amplitude = {dist = "uniform", low = 0.0, high = 5e-3}
 """
+
+#: two misplaced plates and the wall's steel: the steel × plate products of the pair model
+STEEL = """
+[tolerances]
+seed = 13
+[tolerances.ceramics]
+plates = [2, 3]
+dtheta_deg = {dist = "normal", sigma = 0.05}
+[tolerances.steel]
+youngs_modulus = {dist = "uniform", low = -0.02, high = 0.02}
+density = {dist = "uniform", low = -0.02, high = 0.02}
+"""

@@ -42,9 +42,34 @@ Perturbation path (:class:`PairSensitivity`)
     the lip pattern of Ψa₁ (as two_mode defines it). Damping: the case's (or the sample's) τ₁,
     τ₂, axis directly; a quality factor Q as two_mode applies it (c_i = ω_i/Q along the modes).
 
-    Neglected: O(δ²) terms (mode-shape change feeding back on the pair, products of
-    imperfections) — the envelope of validity is measured against the full path
-    (``python bench/tolerance.py validate``, tests/test_tolerance_paths.py).
+    Products of the wall's steel scatter with every other imperfection (kept, exact in (1)):
+    the shell's stiffness is linear in its Young's modulus E and its mass in its density ρ
+    (fem.elements.shell, isotropic at fixed ν), so with e_E, e_ρ the relative scatter of the
+    wall's E and ρ (fem/studies/sampling.py: the wall only)
+
+        K_r(ξ, e) = K_r(ξ) + e_E [K_w,r(ξ) − K_w,r(0)],   M_r(ξ, e) = M_r(ξ) + e_ρ [M_w,r(ξ) − M_w,r(0)]
+
+    beyond the two linear terms, with K_w,r = (T_s Ψ)ᵀ K_shell (T_s Ψ) the wall's share of K_r
+    (T_s: the shell rows of the model's constraint map). To first order in ξ the bracket is
+    ξ_j ∂K_w,r/∂ξ_j, the central difference of the wall share on the same two meshes as ∂K_r/∂ξ_j
+    (no extra model build). The steel also changes the pair's shape, because the plates do not
+    follow the wall's E/ρ: with A = K_e − λ₀M (λ₀ the nominal pair's mean eigenvalue), the
+    second-order (Löwdin) correction of the pair's 2×2 matrix from the product of two changes
+    δA_a, δA_b is −[(δA_aΨ)ᵀ R (δA_bΨ) + (δA_bΨ)ᵀ R (δA_aΨ)], R the resolvent of A on the
+    complement of Ψ (M-orthogonal to it). For the steel δA_E = e_E K_w and δA_ρ = −λ₀ e_ρ M_w,
+    so with Y_E = R K_wΨ and Y_ρ = −λ₀ R M_wΨ (ndof × 2 each: one bordered factorization
+
+        [[K − λ₀M, Θ_o, MΨ], [Θ_oᵀ, −C_oo, 0], [(MΨ)ᵀ, 0, 0]] [Y; φ; μ] = [F; 0; 0]
+
+    of the nominal model, four solves) the product with coordinate j is
+    −e ξ_j ∂/∂ξ_j [Y ᵀ A(ξ) Ψ + (Yᵀ A(ξ) Ψ)ᵀ], again a central difference on the FD meshes.
+    These products matter because a plate's (or a harmonic's) split is the small difference of
+    the wall's and the plate's stiffness and mass changes: 1 % on the wall's E or ρ moves such a
+    split by 2–4 % (measured: tests/test_tolerance_paths.py, bench/tolerance.py validate).
+
+    Neglected: the other O(δ²) terms (mode-shape change feeding back on the pair, products of
+    the other imperfections, of ν with the rest) — the envelope of validity is measured against
+    the full path (``python bench/tolerance.py validate``, tests/test_tolerance_paths.py).
 """
 from __future__ import annotations
 
@@ -146,6 +171,64 @@ def _projector(model, Psi):
     Mr = Psi.T @ (model.M @ Psi)
     Gr = Psi.T @ (model.G @ Psi)
     return 0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T), 0.5 * (Gr - Gr.T)
+
+
+def _wall_share(mesh, model, Psi, case):
+    """(K_w,r, M_w,r) = (T_s Ψ)ᵀ (K_shell, M_shell) (T_s Ψ): the wall's steel share of the
+    projected matrices at the case's nominal wall material (no supports' springs, no point
+    masses: the parts proportional to the wall's E and ρ)."""
+    from gyrofem.fem.elements.shell import ShellMaterial, assemble_shell
+    steel = case.material(case.cylinder.material)
+    sh = assemble_shell(mesh.shell, ShellMaterial(steel.youngs_modulus, steel.poisson_ratio, steel.density))
+    U = model.T[: model.info.n_shell_dofs] @ Psi
+    Kw, Mw = U.T @ (sh.K @ U), U.T @ (sh.M @ U)
+    return 0.5 * (Kw + Kw.T), 0.5 * (Mw + Mw.T)
+
+
+def _steel_response(mesh, model, Psi, case, lam0: float) -> np.ndarray:
+    """Y = [Y_E, Y_ρ] (ndof × 4) of the module docstring: R K_wΨ and −λ₀ R M_wΨ, R the
+    resolvent of K_e − λ₀M on the M-orthogonal complement of the nominal pair (bordered solve:
+    the pair's own near-singularity is removed by the constraint ΨᵀMY = 0)."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    from gyrofem.fem.elements.shell import ShellMaterial, assemble_shell
+    from gyrofem.fem.reduction.two_mode import default_conditions
+    steel = case.material(case.cylinder.material)
+    sh = assemble_shell(mesh.shell, ShellMaterial(steel.youngs_modulus, steel.poisson_ratio, steel.density))
+    Ts = model.T[: model.info.n_shell_dofs]
+    U = Ts @ Psi
+    F = np.hstack([Ts.T @ (sh.K @ U), -lam0 * (Ts.T @ (sh.M @ U))])
+    conds = default_conditions(model)
+    o = [i for i, nm in enumerate(model.net_names) if conds[nm] == "open"]
+    theta = model.theta.toarray() if sp.issparse(model.theta) else np.asarray(model.theta, float)
+    MPsi = model.M @ Psi
+    n = int(model.ndof)
+    Th = sp.csr_matrix(theta[:, o]) if o else sp.csr_matrix((n, 0))
+    C = sp.csr_matrix(np.asarray(model.capacitance)[np.ix_(o, o)]) if o else sp.csr_matrix((0, 0))
+    big = sp.bmat([[model.K - lam0 * model.M, Th, sp.csr_matrix(MPsi)],
+                   [Th.T, -C, None], [sp.csr_matrix(MPsi).T, None, sp.csr_matrix((2, 2))]], format="csc")
+    rhs = np.vstack([F, np.zeros((len(o) + 2, 4))])
+    return np.asarray(spla.splu(big).solve(rhs))[:n]
+
+
+def _pair_residual(model, Psi, Y, lam0: float) -> np.ndarray:
+    """Yᵀ (K_e − λ₀M) Ψ (4 × 2) of a model (sense nets open)."""
+    import scipy.sparse as sp
+    from gyrofem.fem.reduction.two_mode import default_conditions
+    conds = default_conditions(model)
+    o = [i for i, nm in enumerate(model.net_names) if conds[nm] == "open"]
+    theta = model.theta.toarray() if sp.issparse(model.theta) else np.asarray(model.theta, float)
+    AP = model.K @ Psi - lam0 * (model.M @ Psi)
+    if o:
+        Th = theta[:, o]
+        AP = AP + Th @ np.linalg.solve(np.asarray(model.capacitance)[np.ix_(o, o)], Th.T @ Psi)
+    return Y.T @ AP
+
+
+def steel_indices(tolerances) -> tuple:
+    """Indices of the wall's E and ρ scatter in ``tolerances.parameters`` (None where absent)."""
+    find = lambda key: next((j for j, p in enumerate(tolerances.parameters) if p.target == ("steel", key)), None)  # noqa: E731
+    return find("youngs_modulus"), find("density")
 
 
 def _layout(mesh, model) -> tuple:
@@ -278,17 +361,24 @@ def coordinate_step(tolerances, coord) -> float:
     return 0.02 * max(_width(d), abs(d.centre))
 
 
-def _sensitivity_task(case, Psi, layout, coord, h):
-    """(dK, dM, dG) of one coordinate by central differences (a Dask task)."""
+def _sensitivity_task(case, Psi, layout, coord, h, Y=None, lam0=0.0):
+    """(dK, dM, dG, dK_w, dM_w, dZ) of one coordinate by central differences (a Dask task); the
+    wall shares' derivatives dK_w, dM_w and dZ = ∂(Yᵀ A Ψ)/∂ξ (4 × 2; module docstring) are zero
+    for the steel's own coordinates (the shell is linear in E and ρ) and without steel scatter."""
     from gyrofem.studies.sampling import apply
     _quiet()
     out = []
+    steel = coord[1] == "direct" and case.tolerances.parameters[coord[2]].target[0] == "steel"
     for sign in (1.0, -1.0):
         mesh, model = build_model(apply(case, coordinate_values(case.tolerances, coord, sign * h)))
         if _layout(mesh, model) != layout:
             raise GyrofemInputError(f"perturbation path: the mesh at {coord[0]} = {sign * h:+g} has another topology "
                                     "than the nominal's (use --method full, or a [base] model that does not change)")
-        out.append(_projector(model, Psi))
+        if steel or Y is None:
+            wall = (np.zeros((2, 2)), np.zeros((2, 2)), np.zeros((4, 2)))
+        else:
+            wall = _wall_share(mesh, model, Psi, case) + (_pair_residual(model, Psi, Y, lam0),)
+        out.append(_projector(model, Psi) + wall)
     return tuple((a - b) / (2.0 * h) for a, b in zip(*out))
 
 
@@ -305,6 +395,10 @@ class PairSensitivity:
     dK: np.ndarray             # (C, 2, 2)
     dM: np.ndarray
     dG: np.ndarray
+    dKw: np.ndarray            # (C, 2, 2) derivatives of the wall's stiffness share (× e_E)
+    dMw: np.ndarray            # (C, 2, 2) derivatives of the wall's mass share (× e_ρ)
+    dKE: np.ndarray            # (C, 2, 2) the steel's mode-shape products (× e_E, into K_r)
+    dKrho: np.ndarray          # (C, 2, 2) (× e_ρ, into K_r)
     rings: tuple               # MassRing per tolerance point mass
     nominal: dict              # two_mode's generic-gyro parameters of the nominal device
     quality_factor: float | None
@@ -332,6 +426,12 @@ class PairSensitivity:
         K = self.K0 + np.einsum("sc,cij->sij", X, self.dK)
         M = self.M0 + np.einsum("sc,cij->sij", X, self.dM)
         G = self.G0 + np.einsum("sc,cij->sij", X, self.dG)
+        jE, jrho = steel_indices(tolerances)
+        if jE is not None:          # wall E × every other imperfection (module docstring)
+            K = K + values[:, jE, None, None] * np.einsum("sc,cij->sij", X, self.dKw + self.dKE)
+        if jrho is not None:
+            M = M + values[:, jrho, None, None] * np.einsum("sc,cij->sij", X, self.dMw)
+            K = K + values[:, jrho, None, None] * np.einsum("sc,cij->sij", X, self.dKrho)
         for i, ring in enumerate(self.rings):
             jm, jt = _index(tolerances, ("point_mass", i, "mass")), _index(tolerances, ("point_mass", i, "theta"))
             dM, dG = _mass_terms(ring, values[:, jm], np.radians(values[:, jt]))
@@ -403,41 +503,34 @@ def nominal_pair(case, nev: int = 8):
     return mesh, model, Psi, lip_fourier(Psi, geo, reduced.n), reduced
 
 
-def consistent_base(case):
-    """The case whose nominal and perturbed models share one DOF layout: a thickness harmonic or
-    ovality makes ``fem.assembly.assemble`` drop a base superelement for the solid base (the base mesh
-    loses its cyclic symmetry), so such studies build the pair model on the solid base
-    throughout (pair within 1e-6 of the superelement's: fem/assembly/superelement.py)."""
-    import dataclasses
-    base = getattr(case, "base", None)
-    shape = any(p.target[0] in ("harmonic", "ovality") for p in case.tolerances.parameters)
-    if base is None or base.model != "superelement" or not shape:
-        return case
-    return dataclasses.replace(case, base=dataclasses.replace(base, model="solid"))
-
-
 def sensitivity(case, submit=None) -> PairSensitivity:
     """Build the perturbation model of ``case`` (its [tolerances]). ``submit(fn, *args)`` runs
     the finite-difference tasks (a Dask client's submit; default: in this process)."""
-    case = consistent_base(case)
     tol = case.tolerances
     mesh, model, Psi, lip, reduced = nominal_pair(case)
     K0, M0, G0 = _projector(model, Psi)
     layout = _layout(mesh, model)
     coords = linear_coordinates(tol)
     steps = np.array([coordinate_step(tol, c) for c in coords])
+    lam0 = 0.5 * float(np.trace(np.linalg.solve(M0, K0)))
+    Y = _steel_response(mesh, model, Psi, case, lam0) if any(j is not None for j in steel_indices(tol)) else None
     if submit is None:
-        results = [_sensitivity_task(case, Psi, layout, c, h) for c, h in zip(coords, steps)]
+        results = [_sensitivity_task(case, Psi, layout, c, h, Y, lam0) for c, h in zip(coords, steps)]
     else:
-        futures = [submit(_sensitivity_task, case, Psi, layout, c, float(h)) for c, h in zip(coords, steps)]
+        futures = [submit(_sensitivity_task, case, Psi, layout, c, float(h), Y, lam0) for c, h in zip(coords, steps)]
         results = [f.result() for f in futures]
     dK = np.array([r[0] for r in results]).reshape(-1, 2, 2)
     dM = np.array([r[1] for r in results]).reshape(-1, 2, 2)
     dG = np.array([r[2] for r in results]).reshape(-1, 2, 2)
+    dKw = np.array([r[3] for r in results]).reshape(-1, 2, 2)
+    dMw = np.array([r[4] for r in results]).reshape(-1, 2, 2)
+    dZ = np.array([r[5] for r in results]).reshape(-1, 4, 2)
+    dKE = -(dZ[:, :2] + np.transpose(dZ[:, :2], (0, 2, 1)))
+    dKrho = -(dZ[:, 2:] + np.transpose(dZ[:, 2:], (0, 2, 1)))
     rings = tuple(_mass_ring(mesh, model, Psi, spec, case) for spec in tol.point_masses)
     d = case.damping
     damping = None if d.tau_1 is None else (d.tau_1, d.tau_2, d.axis)
-    return PairSensitivity(reduced.n, lip, K0, M0, G0, tuple(coords), steps, dK, dM, dG, rings,
+    return PairSensitivity(reduced.n, lip, K0, M0, G0, tuple(coords), steps, dK, dM, dG, dKw, dMw, dKE, dKrho, rings,
                            reduced.generic_gyro_parameters(), d.quality_factor, damping, int(model.ndof))
 
 

@@ -13,10 +13,19 @@ constant's spread about its centre, and leaves phases and angles of placement al
 misplacements added to the case's own, point masses and thickness harmonics appended, ovality
 added as a phasor (a cos 2(θ − φ) + b cos 2(θ − ψ) is one cos 2θ-harmonic), relative material
 scatter multiplied in (plate e31 → e31_scale, ε33 → eps33T_rel, s11 → s11E with s66E =
-2(s11E − s12E) kept transversely isotropic; steel E, ν, ρ), damping time constants replaced.
-Per-plate materials are carried by the case (``plate_overrides``) and named ``<material>#<k>``
-on the mesh's ceramic parts (:func:`tag_plate_materials`), so ``fem.assembly.assemble`` (which asks
-``case.material(part.material)``) gets each plate its own constants.
+2(s11E − s12E) kept transversely isotropic; steel E, ν, ρ of the wall), damping time constants
+replaced. Per-plate materials are carried by the case (``plate_overrides``) and named
+``<material>#<k>`` on the mesh's ceramic parts (:func:`tag_plate_materials`), so
+``fem.assembly.assemble`` (which asks ``case.material(part.material)``) gets each plate its own
+constants.
+
+Steel scatter is the **wall's** (the shell's material, ``wall_overrides``, named
+``<material>#wall`` on the shell mesh): a base disk of the same steel keeps its nominal
+constants, so one base superelement (one cache entry, fem/assembly/superelement.py) serves every
+sample of a study. Scattering the base too would make each sample's superelement new (its
+generation pass per sample); the base's share is small — a uniform change of the base's modulus
+moves the n = 2 pair's frequency (no split: the base stays axisymmetric) far less than the same
+change of the wall's (bench/tolerance.py ``base-steel`` measures both).
 """
 from __future__ import annotations
 
@@ -74,28 +83,34 @@ def sample_values(case: Case, index: int, scale: float = 1.0) -> np.ndarray:
 class ScatteredCase(Case):
     """A Case whose plates may each have their own material constants: ``plate_overrides`` =
     ((k, ((key, value), ...)), ...) applied on top of the case's overrides of the plate's
-    material; a mesh part's material ``"<name>#<k>"`` selects plate k's."""
+    material; a mesh part's material ``"<name>#<k>"`` selects plate k's. ``wall_overrides`` =
+    ((key, value), ...) likewise for the wall's material, selected by ``"<name>#wall"``."""
     plate_overrides: tuple = ()
+    wall_overrides: tuple = ()
 
     def material(self, name: str):
         if "#" in name:
             from gyrofem.fem.materials import canonical_name, get_material
             base, k = name.rsplit("#", 1)
             ov = dict(self.material_overrides.get(canonical_name(base)) or {})
-            ov.update(dict(dict(self.plate_overrides).get(int(k), ())))
+            ov.update(dict(self.wall_overrides) if k == "wall" else dict(dict(self.plate_overrides).get(int(k), ())))
             return get_material(base, ov)
         return super().material(name)
 
 
 def tag_plate_materials(mesh, case):
-    """The mesh with each scattered plate's part material renamed ``<material>#<k>``."""
+    """The mesh with each scattered plate's part material renamed ``<material>#<k>`` and, when
+    the wall's steel is scattered, the shell's material ``<material>#wall``."""
     own = dict(getattr(case, "plate_overrides", ()) or ())
-    if not own:
-        return mesh
-    from gyrofem.fem.assembly.assemble import ceramic_index
-    solids = tuple(dataclasses.replace(p, material=f"{p.material}#{ceramic_index(p)}")
-                   if ceramic_index(p) in own else p for p in mesh.solids)
-    return dataclasses.replace(mesh, solids=solids)
+    if own:
+        from gyrofem.fem.assembly.assemble import ceramic_index
+        solids = tuple(dataclasses.replace(p, material=f"{p.material}#{ceramic_index(p)}")
+                       if ceramic_index(p) in own else p for p in mesh.solids)
+        mesh = dataclasses.replace(mesh, solids=solids)
+    if getattr(case, "wall_overrides", ()):
+        shell = mesh.shell
+        mesh = dataclasses.replace(mesh, shell=dataclasses.replace(shell, material=f"{shell.material or case.cylinder.material}#wall"))
+    return mesh
 
 
 def _check_plates(case: Case, ceramics: tuple) -> tuple:
@@ -146,13 +161,10 @@ def apply(case: Case, values) -> ScatteredCase:
     ceramics = _check_plates(case, ceramics)
 
     overrides = {k: dict(v) for k, v in case.material_overrides.items()}
-    from gyrofem.fem.materials import canonical_name
-    if steel:
-        key = canonical_name(case.cylinder.material)
-        base_mat = case.material(case.cylinder.material)
-        ov = overrides.setdefault(key, {})
-        for name, x in steel.items():
-            ov[name] = float(getattr(base_mat, name)) * (1.0 + x)
+    wall = {}
+    if steel:       # the wall's material only (module docstring): the base keeps its superelement
+        wall_mat = case.material(case.cylinder.material)
+        wall = {name: float(getattr(wall_mat, name)) * (1.0 + x) for name, x in sorted(steel.items())}
     plate_overrides = []
     for k, scat in sorted(plates.items()):
         c = next(c for c in ceramics if c.index == k)
@@ -203,4 +215,4 @@ def apply(case: Case, values) -> ScatteredCase:
         damping = Damping(None, float(t1), float(t2), float(axis))
     fields = {f.name: getattr(case, f.name) for f in dataclasses.fields(Case)}
     fields.update(ceramics=ceramics, material_overrides=overrides, imperfections=imperfections, damping=damping)
-    return ScatteredCase(**fields, plate_overrides=tuple(plate_overrides))
+    return ScatteredCase(**fields, plate_overrides=tuple(plate_overrides), wall_overrides=tuple(wall.items()))

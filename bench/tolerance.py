@@ -5,23 +5,30 @@ throughput (full path per sample, perturbation path, 1 -> 2 Dask workers). Print
     python bench/tolerance.py validate [--samples 50] [--mesh 24x6] [--workers 2]
     python bench/tolerance.py masses [--samples 15] [--mesh 40x6]
     python bench/tolerance.py throughput [--full-samples 3]
+    python bench/tolerance.py base-steel
 
 validate: the clamped reference device (coarse mesh) with small tolerances on every plate (Δθ,
 Δz, rotation, e31, ε33, s11), the steel (E, ρ), thickness harmonics 2, 3, 4 and ovality (random
 phases); ``--samples`` devices by both paths (full path on a Dask LocalCluster). Reported: split
 relative error, mode-angle error, FTR zero-rate-offset error. Envelope: the same unit samples
-with every imperfection × s (fem/studies/sampling.scaled; s = 2 … 32), 8 devices per s: where the errors pass
-2 % / 0.5°. No point masses here: on a 24-around mesh a mass's grid line alone splits the pair
+with every imperfection × s (fem/studies/sampling.scaled; s = 1.5 … 8), ``--envelope-samples`` (16)
+devices per s: where the errors pass 2 % / 0.5°. No point masses here: on a 24-around mesh a mass's grid line alone splits the pair
 by 0.3-0.4 Hz (the full path's discretisation error; tests/tolerance_cases.py); ``masses`` runs
 them at 40 around, between the plates.
 
 throughput: seconds per full-path sample (wall and CPU, in this process) on the reference
-device with its base superelement (misplaced plates: the superelement is reused) and with a
-thickness harmonic (the base mesh loses its cyclic symmetry: the solid base, until the
-shell-foot tie lands), and on the clamped reference device; perturbation-path samples per second
-(in this process, and through a Dask study); full-path Dask study of ``--scaling-samples`` (8) coarse samples with 1 and
-2 workers (samples phase only): efficiency t1 / (2 t2). The machine is shared: wall times are
-what this run measured.
+device on its base disk (one base superelement for every sample: the shell-foot tie keeps it
+for misplaced plates, thickness harmonics and the wall's steel scatter), and on the clamped
+reference device; perturbation-path samples per second (in this process, and through a Dask
+study); full-path Dask study of ``--scaling-samples`` (8) samples of the base-disk reference
+device with 1 and 2 workers (samples phase only): efficiency t1 / (2 t2) by wall time, and by
+the workers' CPU time (t1_cpu / t2_cpu per sample: what the second worker costs when the
+machine has no free core). The machine may be shared: wall times are what this run measured,
+with the load average.
+
+base-steel: why [tolerances.steel] scatters the wall only — the reference device's n = 2 pair
+with the wall's E + 1 %, with the base's E + 1 % (a second base superelement, generated once)
+and with both.
 """
 from __future__ import annotations
 
@@ -158,7 +165,7 @@ def validate(args, text, scales):
     print(json.dumps(main))
     envelope = []
     for s in scales:
-        e, _ = _compare(case, sens, U[:8], s, args.workers, f"scale {s:g}")
+        e, _ = _compare(case, sens, U[:args.envelope_samples], s, args.workers, f"scale {s:g}")
         envelope.append(e)
         print(json.dumps(e))
     return {"case": case.text, "generation": gen, "comparison": main, "rows": rows, "envelope": envelope}
@@ -189,16 +196,22 @@ def throughput(args):
                       "median_cpu_s": float(np.median(cp)), "last_split_hz": m["split_hz"]}
         print(label, json.dumps(out[label]))
 
-    ref = open(os.path.join(ROOT, "cases", "reference_vcg.toml")).read()
+    ref = open(os.path.join(ROOT, "cases", "reference_vcg.toml")).read().split("[analysis]")[0]
     clamped = open(os.path.join(ROOT, "cases", "reference_vcg_clamped.toml")).read()
     plates = "\n[tolerances]\nseed = 1\n[tolerances.ceramics]\ndtheta_deg = {dist = \"normal\", sigma = 0.05}\n"
     harm = plates + "[[tolerances.thickness_harmonics]]\norder = 4\namplitude = {dist = \"uniform\", low = 1e-4, high = 4e-4}\n"
+    steel = "[tolerances.steel]\nyoungs_modulus = {dist = \"normal\", sigma = 0.01}\n"
     # warm the base superelement cache (generation pass) before timing
-    t = time.perf_counter()
-    paths.build_model(load_case_text(ref, "reference"))
-    out["base_generation_or_cache_s"] = time.perf_counter() - t
+    t, c = time.perf_counter(), time.process_time()
+    _, m0 = paths.build_model(load_case_text(ref, "reference"))
+    se = next(iter(m0.info.superelements.values()))
+    out["base_generation"] = {"wall_s": time.perf_counter() - t, "cpu_s": time.process_time() - c,
+                              "cache_hit": se.cache_hit, "generation_s": se.generation_s}
+    print("base superelement", json.dumps(out["base_generation"]))
     per_sample(ref + plates, "reference+plates", "reference device (base superelement), plates misplaced", args.full_samples)
-    per_sample(ref + harm, "reference+h4", "reference device, plates + 4th harmonic (solid base)", max(1, args.full_samples - 1))
+    per_sample(ref + harm, "reference+h4", "reference device (base superelement), plates + 4th harmonic", args.full_samples)
+    per_sample(ref + harm + steel, "reference+h4+steel", "reference device (base superelement), plates + 4th harmonic + wall E",
+               args.full_samples)
     per_sample(clamped + harm, "clamped+h4", "clamped reference device, plates + 4th harmonic", args.full_samples)
 
     # perturbation throughput: 8 plates' Δθ + a 4th harmonic (10 linear coordinates; the cost per
@@ -225,40 +238,78 @@ def throughput(args):
                                               "perturbation_model_s": r.timings.get("perturbation_model_s")}
         print("perturbation path, Dask study", json.dumps(out["perturbation_dask_2_workers"]))
         scal = {}
-        small = load_case_text(clamped.replace("n_circumferential = 40", "n_circumferential = 24")
-                               .replace("n_axial = 12", "n_axial = 6") + harm, "scaling")
         spath = os.path.join(tmp, "scaling.toml")
-        open(spath, "w").write(small.text)
+        open(spath, "w").write(ref + harm + steel)
         for k in (1, 2):
+            la = os.getloadavg()
             r = run_tolerance_study(spath, args.scaling_samples, out=os.path.join(tmp, f"s{k}"), method="full", workers=k,
                                     sobol_samples=0, progress=False)
             scal[k] = {"samples_s": r.timings["samples_s"], "worker_wall_s_per_sample": r.timings["worker_wall_s_per_sample"],
-                       "worker_cpu_s_per_sample": r.timings["worker_cpu_s_per_sample"], "wall_s": r.timings["wall_s"]}
+                       "worker_cpu_s_per_sample": r.timings["worker_cpu_s_per_sample"], "wall_s": r.timings["wall_s"],
+                       "load_average_before": la, "load_average_after": os.getloadavg()}
+            print("scaling", k, json.dumps(scal[k]), flush=True)
         eff = scal[1]["samples_s"] / (2 * scal[2]["samples_s"])
-        out["scaling_full_8_samples"] = {"workers": scal, "efficiency_1_to_2": eff}
-        print("scaling", json.dumps(out["scaling_full_8_samples"]))
+        eff_cpu = scal[1]["worker_cpu_s_per_sample"] / scal[2]["worker_cpu_s_per_sample"]
+        out["scaling_full"] = {"device": "reference device on its base disk, plates + h4 + wall E", "samples": args.scaling_samples,
+                               "workers": scal, "efficiency_1_to_2_wall": eff, "efficiency_1_to_2_cpu": eff_cpu}
+        print("scaling", json.dumps(out["scaling_full"]))
     os.environ.pop("GYROFEM_QUIET", None)
     out["load_average"] = os.getloadavg()
     return out
 
 
+def base_steel(args):
+    """n = 2 pair of the reference device with the wall's, the base's and both E + 1 %."""
+    import dataclasses
+
+    from gyrofem.fem.case import load_case_text
+    from gyrofem.studies import paths
+    from gyrofem.studies.sampling import apply
+    os.environ["GYROFEM_QUIET"] = "1"
+    ref = open(os.path.join(ROOT, "cases", "reference_vcg.toml")).read().split("[analysis]")[0]
+    case = load_case_text(ref + "\n[tolerances]\nseed = 1\n[tolerances.steel]\nyoungs_modulus = {dist = \"normal\", sigma = 0.01}\n",
+                          "reference+steel")
+    E = case.material("steel").youngs_modulus
+
+    def pair(c):
+        t, cp = time.perf_counter(), time.process_time()
+        _, model = paths.build_model(c)
+        g = paths.reduce_pair(model, c).generic_gyro_parameters()
+        return {"frequency_hz": g["frequency_hz"], "split_hz": g["split_hz"], "bryan_factor": g["bryan_factor"],
+                "wall_s": time.perf_counter() - t, "cpu_s": time.process_time() - cp}
+
+    both = dataclasses.replace(case, material_overrides={**case.material_overrides, "steel": {"youngs_modulus": 1.01 * E}})
+    out = {"nominal": pair(apply(case, [0.0])), "wall_E_plus_1pc": pair(apply(case, [0.01])),
+           "wall_and_base_E_plus_1pc": pair(both)}
+    f0 = out["nominal"]["frequency_hz"]
+    for k in ("wall_E_plus_1pc", "wall_and_base_E_plus_1pc"):
+        out[k]["relative_frequency_change"] = out[k]["frequency_hz"] / f0 - 1.0
+    out["base_share_of_frequency_change"] = 1.0 - (out["wall_E_plus_1pc"]["relative_frequency_change"]
+                                                   / out["wall_and_base_E_plus_1pc"]["relative_frequency_change"])
+    print(json.dumps(out, indent=1))
+    return out
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=("validate", "masses", "throughput"))
+    ap.add_argument("what", choices=("validate", "masses", "throughput", "base-steel"))
     ap.add_argument("--samples", type=int, default=50)
     ap.add_argument("--mesh", default="24x6")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--full-samples", type=int, default=3)
+    ap.add_argument("--envelope-samples", type=int, default=16, help="devices per scale factor of the envelope")
     ap.add_argument("--scaling-samples", type=int, default=8)
     ap.add_argument("--json", default=None, help="write the figures to this file")
     args = ap.parse_args(argv)
     os.environ.setdefault("GYROFEM_QUIET", "1")
     if args.what == "validate":
-        res = validate(args, VALIDATE, (2.0, 4.0, 8.0, 16.0, 32.0))
+        res = validate(args, VALIDATE, (1.5, 2.0, 3.0, 4.0, 6.0, 8.0))
     elif args.what == "masses":
         if args.mesh == "24x6":
             args.mesh = "40x6"
         res = validate(args, MASSES, (2.0, 4.0))
+    elif args.what == "base-steel":
+        res = base_steel(args)
     else:
         res = throughput(args)
     res["load_average_end"] = os.getloadavg()

@@ -133,8 +133,25 @@ def _compare(case, sens, U, scale, workers, label):
                      "zro_ftr_full": f["zro_ftr_deg_s"], "zro_ftr_pert": p["zro_ftr_deg_s"],
                      "zro_ftr_rel_err": p["zro_ftr_deg_s"] / f["zro_ftr_deg_s"] - 1.0 if f["zro_ftr_deg_s"] else math.nan,
                      "freq_err_hz": p["frequency_hz"] - f["frequency_hz"]})
+    # the full path remeshes each device: beyond some imperfection size the mesher adapts its
+    # lattice to the displaced plates (another topology), so full and pair model no longer see
+    # the same discretisation; such devices are flagged and the errors also given without them
+    from gyrofem import meshes
+    from gyrofem.studies.sampling import apply
+
+    def topology(v):
+        m = meshes.build(apply(case, v))
+        return (len(m.shell.elements), tuple(len(p.points) for p in m.solids))
+    nominal = topology(0.0 * V[0] + paths._neutral(tol))
+    for r in rows:
+        if "error" not in r:
+            r["same_topology"] = topology(V[r["sample"]]) == nominal
     ok = [r for r in rows if "error" not in r]
+    same = [r for r in ok if r["same_topology"]]
     summary = {"label": label, "scale": scale, "samples": len(rows), "failed": len(rows) - len(ok),
+               "remeshed": len(ok) - len(same),
+               "max_abs_split_rel_err_same_mesh": max(abs(r["split_rel_err"]) for r in same) if same else None,
+               "max_abs_angle_err_deg_same_mesh": max(abs(r["angle_err_deg"]) for r in same) if same else None,
                "full_wall_s": wall,
                "split_hz_range": [min(r["split_full"] for r in ok), max(r["split_full"] for r in ok)] if ok else None,
                "max_abs_split_rel_err": max(abs(r["split_rel_err"]) for r in ok) if ok else None,
@@ -165,9 +182,10 @@ def validate(args, text, scales):
     print(json.dumps(main))
     envelope = []
     for s in scales:
-        e, _ = _compare(case, sens, U[:args.envelope_samples], s, args.workers, f"scale {s:g}")
+        e, erows = _compare(case, sens, U[:args.envelope_samples], s, args.workers, f"scale {s:g}")
+        e["rows"] = erows
         envelope.append(e)
-        print(json.dumps(e))
+        print(json.dumps({k: v for k, v in e.items() if k != "rows"}))
     return {"case": case.text, "generation": gen, "comparison": main, "rows": rows, "envelope": envelope}
 
 

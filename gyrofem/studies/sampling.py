@@ -22,10 +22,14 @@ constants.
 Steel scatter is the **wall's** (the shell's material, ``wall_overrides``, named
 ``<material>#wall`` on the shell mesh): a base disk of the same steel keeps its nominal
 constants, so one base superelement (one cache entry, fem/assembly/superelement.py) serves every
-sample of a study. Scattering the base too would make each sample's superelement new (its
-generation pass per sample); the base's share is small — a uniform change of the base's modulus
-moves the n = 2 pair's frequency (no split: the base stays axisymmetric) far less than the same
-change of the wall's (bench/tolerance.py ``base-steel`` measures both).
+sample of a study. Scattering the base too would make each sample's superelement new (a
+generation pass per sample, 16 s CPU on the reference device). What that leaves out
+(``python bench/tolerance.py base-steel``, reference device): the base's E + 1 % raises the
+n = 2 pair's frequency as much as the wall's E + 1 % does (+0.25 % each; the base carries 49 %
+of a uniform change), but it does not split the pair (the base stays axisymmetric: split and
+Bryan factor change by < 3·10⁻⁵ Hz and 1·10⁻⁴ relative) — so split, mode angle and zero-rate
+offset are the wall's, while a frequency scatter from steel shared by wall and base would be
+about twice the wall's alone.
 """
 from __future__ import annotations
 

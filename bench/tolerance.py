@@ -134,7 +134,7 @@ def _compare(case, sens, U, scale, workers, label):
                      "zro_ftr_rel_err": p["zro_ftr_deg_s"] / f["zro_ftr_deg_s"] - 1.0 if f["zro_ftr_deg_s"] else math.nan,
                      "freq_err_hz": p["frequency_hz"] - f["frequency_hz"]})
     # the full path remeshes each device: beyond some imperfection size the mesher adapts its
-    # lattice to the displaced plates (another topology), so full and pair model no longer see
+    # lattice to the imperfect device (another topology), so full and pair model no longer see
     # the same discretisation; such devices are flagged and the errors also given without them
     from gyrofem import meshes
     from gyrofem.studies.sampling import apply

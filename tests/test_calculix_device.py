@@ -1,0 +1,112 @@
+"""The CalculiX 3-D cross-check of the reference device (validation/calculix_device.py).
+
+Always run (no ccx needed): the c^E conversion against the closed-form inverse of a
+transversely isotropic compliance, the ccx ANISO order, and the deck's mesh (positive Jacobians,
+no unmerged faces inside, the parts' masses against the analytic geometry). The ccx run itself is
+skipped where CalculiX is not installed (CI).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gyrofem.fem.case import default_case
+from gyrofem.fem.materials import PZT5A_DATA, get_material
+from gyrofem.meshes.checks import analytic_volumes
+from gyrofem.validation import calculix_device as cd
+
+
+def test_short_circuit_stiffness_is_the_closed_form_inverse():
+    """c^E of a 6mm ceramic from s^E in closed form (e.g. IEEE Std 176-1987, the hexagonal
+    class relations): with D = s33 (s11 + s12) − 2 s13²,
+    c11 + c12 = s33/D, c11 − c12 = 1/(s11 − s12), c13 = −s13/D, c33 = (s11 + s12)/D,
+    c44 = 1/s44, c66 = 1/s66."""
+    s = PZT5A_DATA
+    D = s.s33E * (s.s11E + s.s12E) - 2 * s.s13E ** 2
+    cp, cm = s.s33E / D, 1.0 / (s.s11E - s.s12E)
+    want = np.zeros((6, 6))
+    want[0, 0] = want[1, 1] = 0.5 * (cp + cm)
+    want[0, 1] = want[1, 0] = 0.5 * (cp - cm)
+    want[0, 2] = want[2, 0] = want[1, 2] = want[2, 1] = -s.s13E / D
+    want[2, 2] = (s.s11E + s.s12E) / D
+    want[3, 3] = want[4, 4] = 1.0 / s.s55E
+    want[5, 5] = 1.0 / s.s66E
+    c = cd.short_circuit_stiffness(get_material("PZT-5A"))
+    # s66 is tabulated (44.3) rather than 2 (s11 − s12) = 44.28: c66 differs from (c11 − c12)/2 by 5e-4
+    assert np.allclose(c, want, rtol=1e-12, atol=1e-12 * abs(want).max())
+    assert 120e9 < c[0, 0] < 122e9 and 110e9 < c[2, 2] < 112e9       # c11E ≈ 121 GPa, c33E ≈ 111 GPa
+    assert np.allclose(c, get_material("PZT-5A").stiffness, rtol=1e-12)
+
+
+def test_aniso_order():
+    """CalculiX's 21 ANISO constants: D1111 D1122 D2222 D1133 D2233 D3333 D1112 D2212 D3312 D1212
+    D1113 D2213 D3313 D1213 D1313 D1123 D2223 D3323 D1223 D1323 D2323 (ccx manual, *ELASTIC)."""
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(6, 6))
+    c = a + a.T
+    d = cd.aniso_constants(c)
+    assert np.array_equal(cd.stiffness_from_aniso(d), c)
+    # Voigt 11 22 33 23 13 12 → 0..5
+    assert d[0] == c[0, 0] and d[1] == c[0, 1] and d[5] == c[2, 2]
+    assert d[9] == c[5, 5] and d[14] == c[4, 4] and d[20] == c[3, 3]
+    assert d[6] == c[0, 5] and d[15] == c[0, 3] and d[13] == c[4, 5]
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    case = default_case()
+    return case, cd.solid_model(case, cd.Density.level(1))
+
+
+def test_deck_mesh_is_one_merged_continuum(coarse):
+    case, m = coarse
+    vol = cd.element_volumes(m)                          # raises on a non-positive Jacobian
+    assert vol.min() > 0
+    # no face inside the body left unmerged: two free faces at the same place would be one
+    free = cd.free_faces(m)
+    centre = m.points[free].mean(axis=1)
+    key = np.round(centre / 1e-9).astype(np.int64)
+    assert len(np.unique(key, axis=0)) == len(key)
+    # the junction ring (z = 0, R_i < r < R_o) and the stem/disk interface carry no free face
+    r = np.hypot(centre[:, 0], centre[:, 1])
+    cyl, b = case.cylinder, case.base
+    assert not np.any((np.abs(centre[:, 2]) < 1e-9) & (r > cyl.inner_radius + 1e-6))
+    assert not np.any((np.abs(centre[:, 2] + b.disk_thickness) < 1e-9) & (r < b.stem_radius - 1e-6))
+    # every node is used, the clamp is the stem's far face
+    assert np.array_equal(np.unique(m.elements), np.arange(len(m.points)))
+    assert np.allclose(m.points[m.clamp, 2], -b.disk_thickness - b.stem_length)
+    assert np.hypot(*m.points[m.clamp, :2].T).max() <= b.stem_radius * (1 + 1e-12)
+
+
+def test_deck_masses(coarse):
+    """Masses of the deck's parts against the analytic geometry (validation/REFERENCES.md §4):
+    base and plates to 1e-5 (quadratic arcs), the wall to 2e-3 (the flats' axial end steps are
+    ramps over one element in the product's wall mesh, which both models share)."""
+    case, m = coarse
+    vol = cd.element_volumes(m)
+    exact = analytic_volumes(case)
+    base = vol[m.element_sets["DISK"]].sum() + vol[m.element_sets["STEM"]].sum()
+    assert base == pytest.approx(exact["base"], rel=1e-5)
+    for k in range(1, 9):
+        assert vol[m.element_sets[f"PLATE{k}"]].sum() == pytest.approx(exact[f"ceramic_{k}"], rel=1e-9)
+    assert vol[m.element_sets["WALL"]].sum() == pytest.approx(exact["wall"], rel=2e-3)
+
+
+def test_deck_text(coarse, tmp_path):
+    case, m = coarse
+    deck = cd.write_deck(m, case, tmp_path / "device.inp", n_modes=20)
+    text = deck.read_text()
+    assert text.count("*ELEMENT, TYPE=C3D20R") == len(m.element_sets)
+    assert "*ELASTIC, TYPE=ANISO" in text and "*FREQUENCY" in text
+    assert "CLAMP, 1, 3" in text
+    # every number field fits ccx's 20-character limit
+    for line in text.split("*NODE, NSET=NALL")[1].splitlines()[1:200]:
+        if line and not line.startswith("*"):
+            assert max(len(f.strip()) for f in line.split(",")) <= 20
+
+
+def test_richardson_recovers_a_power_law():
+    s = [1.0, 1.5, 2.0]
+    f = [100.0 + 3.0 * x ** -1.3 for x in s]
+    r = cd.richardson(s, f)
+    assert r["f_inf"] == pytest.approx(100.0, abs=1e-9) and r["p"] == pytest.approx(1.3, abs=1e-9)

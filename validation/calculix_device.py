@@ -1,0 +1,756 @@
+"""Independent 3-D cross-check of a device on its base: a CalculiX (ccx) C3D20R model.
+
+    python -m gyrofem.validation.calculix_device [CASE.toml] [--levels 1,1.5,2] [--workdir DIR]
+                                                 [--json OUT] [--foot] [--modes 20]
+
+Question: the product models the wall as a shell (MITC9) tied by a rigid three-point fibre to a
+hexahedron27 base. How far is that from 3-D elasticity of the same geometry? This module writes
+the WHOLE device as 3-D solids for CalculiX, runs ccx, reads the frequencies and classifies the
+modes, on a family of meshes refined in every direction, and extrapolates the limit.
+
+Model (ceramics short-circuited: no electric field, stiffness c^E)
+-------------------------------------------------------------------
+3-D linear elasticity, σ = c ε, kinetic energy ½∫ρ|u̇|²dV, CalculiX's 20-node serendipity
+hexahedra with reduced (2×2×2) integration (C3D20R), consistent mass, ``*FREQUENCY`` (ARPACK,
+shift-invert). SI units throughout (m, kg, s, Pa, Hz).
+
+* Wall (steel): solid hexahedra through the thickness, ``wall_layers`` layers; x(ξ, η, ζ) =
+  mid + (ζ/2)(top − bottom) at the quad9 wall nodes of the product's mesher (the flats'
+  planar outer faces and the round inner surface are the mesher's surface points).
+* Plates (PZT-5A, case material data): the product's plate lattice (boxes on the flats: the
+  flat's outer face points of the wall nodes under the plate, extruded along the flat's normal),
+  hexahedron27 → its 20 serendipity nodes. Stiffness c^E = (s^E)⁻¹ of the case's strain-charge
+  data (``short_circuit_stiffness``; checked against the closed form of a transversely isotropic
+  compliance in tests/test_calculix_device.py), written as ``*ELASTIC, TYPE=ANISO`` in a local
+  frame per plate (``*ORIENTATION``: local 1 = e_θ of the plate centre, 2 = e_z, 3 = e_θ × e_z =
+  the flat's outward normal = the poling axis; c^E is transversely isotropic about 3, so the
+  in-plane axes and the poling sign do not matter).
+* Base disk r ≤ R_o (the wall's outer radius), z ∈ [−t_d, 0], and stem r ≤ r_s, z ∈ [−t_d − L_s,
+  −t_d] (steel): meshed HERE (``base_section``), not by the product's base mesher: an O-grid
+  cross-section (a square block of (N/4)² elements on the axis, 4-fold symmetric, blended to the
+  circle r_c; rings r_c → r_s graded toward the stem radius; rings r_s → R_i graded toward both
+  the stem radius and the wall; the wall ring R_i → R_o with the wall's own through-thickness
+  layers), N elements around on the wall foot's θ lattice; z layers graded toward the stem/disk
+  corner (z = −t_d), the junction (z = 0) and the clamp. Grading is a fixed map of a uniform
+  parameter (``graded``), so the refinement levels are one self-similar mesh family.
+* Junction: conforming. Every part's 20 nodes per element are generated from coordinates and
+  coincident nodes (within 1e-9 of the model size) are merged, so the wall's foot shares its
+  nodes with the disk's top face, and the plates' bonded faces share theirs with the flats.
+  No *TIE, no MPC: one continuum.
+* Support: every node of the stem's far face z = −t_d − L_s clamped (u = 0), as the product's
+  "clamp" face set; ``foot=True`` instead drops the base and clamps the wall's foot face z = 0
+  (the wall's solid-vs-shell difference without the base and junction).
+
+Shared with the product: the case reader (``fem.case``), the material constants, and the wall and
+plate geometry (``meshes.resonator.build``: the wall's quad9 node points and the plates' node
+lattice). Not shared: the element formulation and the eigen solver (CalculiX's), the solid wall,
+the base mesh and the junction (conforming solid, here).
+
+Modes are classified from the wall's mid-surface displacements (``classify``): the circumferential
+harmonic content of (u_r, u_θ, u_z) of the wall's nodes; the dominant harmonic is n; n = 0 with
+u_θ dominant is torsion. Pairs (n ≥ 1) are reported by their mean; the square centre block makes
+the base only 4-fold symmetric, so the n = 2 pair may split by a little (reported).
+
+Richardson: with refinement levels s (element counts ∝ s in every direction), f(s) = f∞ + C s^−p
+is fitted through the three finest levels (``richardson``); p is measured, not assumed (the
+reentrant corners make it lower than the smooth rate 4 of quadratic elements).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gyrofem.meshes.lattice import HEX27_OFFSETS, QUAD9_OFFSETS
+
+#: the 20 serendipity nodes of a hexahedron27 lattice in CalculiX C3D20 order (corners, bottom
+#: edges, top edges, vertical edges) — the first 20 of the VTK hexahedron27 order
+HEX20_OFFSETS = HEX27_OFFSETS[:20]
+
+
+# ---------------------------------------------------------------------------------------------
+# Mesh densities
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Density:
+    """Element counts of one mesh of the family (level s multiplies every count).
+
+    Wall: ``n_circumferential`` / ``n_axial`` targets of the product's mesher, ``wall_layers``
+    through the thickness; plates ``plate_layers``; base: ``blend`` (square block → r_c),
+    ``stem_rings`` (r_c → r_s), ``disk_rings`` (r_s → R_i), ``stem_layers``, ``disk_layers``.
+    """
+    n_circumferential: int = 40
+    n_axial: int = 12
+    wall_layers: int = 2
+    plate_layers: int = 1
+    blend: int = 1
+    stem_rings: int = 2
+    disk_rings: int = 4
+    stem_layers: int = 2
+    disk_layers: int = 6
+
+    @classmethod
+    def level(cls, s: float) -> "Density":
+        base = cls()
+        return cls(**{f.name: max(1, int(round(getattr(base, f.name) * s))) for f in dataclasses.fields(cls)})
+
+
+#: grading exponent q of ``graded`` (element size at a graded end ∝ (1/n)^q)
+GRADING = 1.8
+#: square block corner radius and blend circle, fractions of the stem radius
+SQUARE_RADIUS = 0.5
+BLEND_RADIUS = 0.75
+
+
+def graded(n: int, toward: str, q: float = GRADING) -> np.ndarray:
+    """2n + 1 node levels x ∈ [0, 1] of n elements: x = g(s) at s = k/n, mid-nodes at the
+    midpoints of their elements (straight sides). g(s) = s^q ("start": fine at x = 0),
+    1 − (1 − s)^q ("end"), s^q/(s^q + (1 − s)^q) ("both"), s ("none")."""
+    s = np.arange(n + 1) / n
+    if toward == "start":
+        x = s ** q
+    elif toward == "end":
+        x = 1.0 - (1.0 - s) ** q
+    elif toward == "both":
+        x = s ** q / (s ** q + (1.0 - s) ** q)
+    elif toward == "none":
+        x = s
+    else:
+        raise ValueError(f"graded: toward = {toward!r}")
+    out = np.empty(2 * n + 1)
+    out[0::2] = x
+    out[1::2] = 0.5 * (x[:-1] + x[1:])
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Materials
+# ---------------------------------------------------------------------------------------------
+
+def short_circuit_stiffness(material) -> np.ndarray:
+    """c^E = (s^E)⁻¹ (6×6, Voigt order 11, 22, 33, 23, 13, 12, engineering shear strains) [Pa]
+    of a piezoelectric material's published strain-charge data (E = 0: electrodes shorted)."""
+    data = material.strain_charge
+    if data is None:
+        return np.asarray(material.stiffness, float)
+    c = np.linalg.inv(data.compliance())
+    return 0.5 * (c + c.T)
+
+
+#: CalculiX *ELASTIC, TYPE=ANISO order of the 21 constants D_ijkl, as Voigt index pairs
+#: (11→0, 22→1, 33→2, 23→3, 13→4, 12→5)
+_ANISO_ORDER = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2), (0, 5), (1, 5), (2, 5), (5, 5),
+                (0, 4), (1, 4), (2, 4), (4, 5), (4, 4), (0, 3), (1, 3), (2, 3), (3, 5), (3, 4), (3, 3)]
+
+
+def aniso_constants(c: np.ndarray) -> list[float]:
+    """The 21 CalculiX constants D1111, D1122, D2222, D1133, D2233, D3333, D1112, D2212, D3312,
+    D1212, D1113, D2213, D3313, D1213, D1313, D1123, D2223, D3323, D1223, D1323, D2323 of a Voigt
+    stiffness (D_ijkl = c_IJ: tensor shear components equal the engineering-strain Voigt ones)."""
+    return [float(c[i, j]) for i, j in _ANISO_ORDER]
+
+
+def stiffness_from_aniso(d: list[float]) -> np.ndarray:
+    """Inverse of ``aniso_constants`` (a symmetric 6×6 Voigt stiffness)."""
+    c = np.zeros((6, 6))
+    for (i, j), v in zip(_ANISO_ORDER, d):
+        c[i, j] = c[j, i] = v
+    return c
+
+
+# ---------------------------------------------------------------------------------------------
+# Geometry
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SolidModel:
+    """The device as 20-node hexahedra: ``points`` (P, 3) [m], ``elements`` (E, 20) 0-based in
+    C3D20 order, ``element_sets`` name → element indices ("WALL", "PLATE1".., "DISK", "STEM"),
+    ``materials`` set name → material name, ``orientations`` set name → (a, b) local-axis points,
+    ``clamp`` node indices, ``wall_mid`` node indices of the wall's mid-surface (ζ = 0) nodes."""
+    points: np.ndarray
+    elements: np.ndarray
+    element_sets: dict
+    materials: dict
+    orientations: dict
+    clamp: np.ndarray
+    wall_mid: np.ndarray
+    meta: dict
+
+    @property
+    def n_dofs(self) -> int:
+        """Unconstrained displacement DOFs minus the clamped ones."""
+        return 3 * (len(self.points) - len(self.clamp))
+
+
+def _case_at(case, d: Density):
+    mesh = dataclasses.replace(case.mesh, n_circumferential=d.n_circumferential, n_axial=d.n_axial,
+                               ceramic_thickness_elements=d.plate_layers)
+    base = dataclasses.replace(case.base, model="solid") if case.base is not None else None
+    return dataclasses.replace(case, mesh=mesh, base=base)
+
+
+def _wall_hex(shell, layers: int):
+    """(E·layers, 20, 3) coordinates of the wall's hexahedra and (E·layers*, 20) lattice tags
+    (-1 except the mid-surface level, which holds the shell node id) ."""
+    zeta = -1.0 + np.arange(2 * layers + 1) / layers
+    mid, half = shell.mid, 0.5 * (shell.top - shell.bottom)
+    el = shell.elements
+    lat = np.empty((len(el), 3, 3), dtype=np.int64)
+    for k, (a, b) in enumerate(QUAD9_OFFSETS):
+        lat[:, a, b] = el[:, k]
+    hexes, tags = [], []
+    for layer in range(layers):
+        ids = np.stack([lat[:, a, b] for a, b, c in HEX20_OFFSETS], axis=1)          # (E, 20)
+        lev = 2 * layer + HEX20_OFFSETS[:, 2]
+        z = zeta[lev]
+        hexes.append(mid[ids] + z[None, :, None] * half[ids])
+        tags.append(np.where(np.isclose(z, 0.0)[None, :], ids, -1))
+    return np.concatenate(hexes), np.concatenate(tags)
+
+
+def _foot_ring(shell):
+    """The wall foot's quadratic θ lattice: (2N,) node ids ordered counter-clockwise starting at
+    an element corner, and a flag of corner nodes."""
+    foot = np.asarray(shell.node_sets["base_edge"], dtype=np.int64)
+    theta = np.arctan2(shell.mid[foot, 1], shell.mid[foot, 0])
+    foot = foot[np.argsort(theta)]
+    corners = np.zeros(len(shell.top), dtype=bool)
+    corners[shell.elements[:, :4].ravel()] = True
+    start = int(np.flatnonzero(corners[foot])[0])
+    foot = np.roll(foot, -start)
+    return foot, corners[foot]
+
+
+def base_section(case, shell, d: Density):
+    """Quad9 cross-section of the base as coordinates (E, 9, 2) and a stem flag per element.
+
+    Lattice: ring levels i = 0..I (2 per element) × the foot's 2N angles φ_j; level 0 is the
+    boundary of the square block (corners at radius SQUARE_RADIUS·r_s on four foot corner angles
+    N/4 elements apart), blended to the circle r_c = BLEND_RADIUS·r_s, circles to r_s and R_i,
+    and the wall ring R_i → R_o at the wall's through-thickness levels of the foot nodes.
+    """
+    foot, is_corner = _foot_ring(shell)
+    n2 = len(foot)
+    N = n2 // 2
+    if N % 4:
+        raise ValueError(f"base_section: the wall has {N} elements around; the square block needs a multiple of 4")
+    if not is_corner[0::2].all():
+        raise ValueError("base_section: the foot lattice does not alternate corner and mid nodes")
+    m = N // 4
+    phi = np.unwrap(np.arctan2(shell.mid[foot, 1], shell.mid[foot, 0]))
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=1)                     # (2N, 2)
+    rs = case.base.stem_radius
+    ri = float(np.linalg.norm(shell.bottom[foot, :2], axis=1).min())
+    a = SQUARE_RADIUS * rs
+    C = a * u[[0, 2 * m, 4 * m, 6 * m]]                                  # square corners (ccw)
+    sq_boundary = np.empty((n2, 2))
+    for k in range(4):
+        c0, c1 = C[k], C[(k + 1) % 4]
+        D = c1 - c0
+        j = np.arange(2 * m * k, 2 * m * (k + 1))
+        cr = lambda p, q: p[..., 0] * q[..., 1] - p[..., 1] * q[..., 0]   # noqa: E731
+        t = -cr(c0[None, :], u[j]) / cr(D[None, :], u[j])
+        sq_boundary[j] = c0 + t[:, None] * D
+    # square block lattice (2m+1)², Coons patch of its boundary
+    M = 2 * m
+    idx = np.arange(M + 1)
+    south = sq_boundary[idx % n2]                                          # a = 0..M, b = 0
+    east = sq_boundary[(M + idx) % n2]                                     # a = M, b = 0..M
+    north = sq_boundary[(2 * M + (M - idx)) % n2]                          # a = 0..M, b = M
+    west = sq_boundary[(3 * M + (M - idx)) % n2]                           # a = 0, b = 0..M
+    s_ = idx / M
+    U, V = np.meshgrid(s_, s_, indexing="ij")
+    U, V = U[..., None], V[..., None]
+    sq = ((1 - V) * south[:, None] + V * north[:, None] + (1 - U) * west[None, :] + U * east[None, :]
+          - ((1 - U) * (1 - V) * south[0] + U * (1 - V) * south[M] + U * V * north[M] + (1 - U) * V * north[0]))
+    quads = [_quads_of(sq, periodic=False)]
+    stem = [np.ones(len(quads[0]), bool)]
+    # rings
+    rc = BLEND_RADIUS * rs
+    levels = []
+    for sb in graded(d.blend, "none"):
+        levels.append((1 - sb) * sq_boundary + sb * rc * u)
+    n_stem_levels = None
+    for x in graded(d.stem_rings, "end")[1:]:
+        levels.append((rc + x * (rs - rc)) * u)
+    n_stem_levels = len(levels)
+    for x in graded(d.disk_rings, "both")[1:]:
+        levels.append((rs + x * (ri - rs)) * u)
+    levels[-1] = shell.bottom[foot, :2]
+    zeta = -1.0 + np.arange(2 * d.wall_layers + 1) / d.wall_layers
+    half = 0.5 * (shell.top - shell.bottom)[foot, :2]
+    for z in zeta[1:]:
+        levels.append(shell.mid[foot, :2] + z * half)
+    R = np.stack(levels)                                                   # (I+1, 2N, 2)
+    ring_quads = _quads_of(R, periodic=True)
+    n_around = N
+    ring_stem = np.zeros(len(ring_quads), bool)
+    ring_stem[: ((n_stem_levels - 1) // 2) * n_around] = True
+    quads.append(ring_quads)
+    stem.append(ring_stem)
+    return np.concatenate(quads), np.concatenate(stem), foot
+
+
+def _quads_of(P: np.ndarray, periodic: bool) -> np.ndarray:
+    """(E, 9, 2) quad9 coordinates of a point lattice (2a+1, 2b+1, 2) (periodic along axis 1)
+    ordered ξ along axis 0, η along axis 1, element index = i·b + j (i along axis 0)."""
+    if periodic:
+        P = np.concatenate([P, P[:, :1]], axis=1)
+    na, nb = (P.shape[0] - 1) // 2, (P.shape[1] - 1) // 2
+    i, j = np.meshgrid(np.arange(na), np.arange(nb), indexing="ij")
+    i, j = 2 * i.ravel(), 2 * j.ravel()
+    return np.stack([P[i + a, j + b] for a, b in QUAD9_OFFSETS], axis=1)
+
+
+def _base_hex(case, quads: np.ndarray, stem: np.ndarray, d: Density):
+    """(E, 20, 3) hexahedra of the base: the section extruded over the stem and disk z levels;
+    element flags (True = stem) and the clamp level z."""
+    b = case.base
+    z_clamp = -b.disk_thickness - b.stem_length
+    zs = z_clamp + b.stem_length * graded(d.stem_layers, "both")
+    zd = -b.disk_thickness + b.disk_thickness * graded(d.disk_layers, "both")
+    lat = np.empty((len(quads), 3, 3, 2))
+    for k, (a, bb) in enumerate(QUAD9_OFFSETS):
+        lat[:, a, bb] = quads[:, k]
+    xy = np.stack([lat[:, a, bb] for a, bb, c in HEX20_OFFSETS], axis=1)       # (E, 20, 2)
+    out, flag = [], []
+    for zlev, sel, is_stem in ((zs, stem, True), (zd, np.ones(len(quads), bool), False)):
+        for layer in range((len(zlev) - 1) // 2):
+            z = zlev[2 * layer + HEX20_OFFSETS[:, 2]]
+            pts = np.concatenate([xy[sel], np.broadcast_to(z[None, :, None], (int(sel.sum()), 20, 1))], axis=2)
+            out.append(pts)
+            flag.append(np.full(int(sel.sum()), is_stem))
+    return np.concatenate(out), np.concatenate(flag), z_clamp
+
+
+def _hex20_jacobian_sign(X: np.ndarray) -> np.ndarray:
+    """Sign of det ∂x/∂ξ at the centre of each hexahedron (from its corners, trilinear)."""
+    c = X[:, :8]
+    dxi = (c[:, 1] + c[:, 2] + c[:, 5] + c[:, 6]) - (c[:, 0] + c[:, 3] + c[:, 4] + c[:, 7])
+    deta = (c[:, 2] + c[:, 3] + c[:, 6] + c[:, 7]) - (c[:, 0] + c[:, 1] + c[:, 4] + c[:, 5])
+    dzeta = (c[:, 4] + c[:, 5] + c[:, 6] + c[:, 7]) - (c[:, 0] + c[:, 1] + c[:, 2] + c[:, 3])
+    return np.sign(np.einsum("ei,ei->e", dxi, np.cross(deta, dzeta)))
+
+
+#: swap ξ ↔ η of a C3D20 element (mirrors it, flips the Jacobian's sign)
+_SWAP = [np.flatnonzero((HEX20_OFFSETS == o[[1, 0, 2]]).all(axis=1))[0] for o in HEX20_OFFSETS]
+
+
+def _merge(points: np.ndarray, tol: float):
+    """(ids into unique points, unique points) of coincident points within ``tol``, in order of
+    first occurrence (deterministic)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+    pairs = cKDTree(points).query_pairs(tol, output_type="ndarray")
+    n = len(points)
+    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    first = np.full(label.max() + 1, n)
+    np.minimum.at(first, label, np.arange(n))
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return rank[label], points[first[order]]
+
+
+def solid_model(case, density: Density | None = None, foot: bool = False) -> SolidModel:
+    """The whole device of ``case`` as 20-node hexahedra (see the module docstring)."""
+    from gyrofem.meshes.resonator import build
+    d = density or Density()
+    if case.base is None and not foot:
+        raise ValueError("calculix_device: the case has no base (use foot=True)")
+    if case.imperfections.point_masses:
+        raise ValueError("calculix_device: point masses are not modelled")
+    c2 = _case_at(case, d)
+    mesh = build(c2)
+    shell = mesh.shell
+    blocks, names, tags = [], [], []
+    wall, wtag = _wall_hex(shell, d.wall_layers)
+    blocks.append(wall); names.append(np.full(len(wall), "WALL", object)); tags.append(wtag)
+    orientations, materials = {}, {"WALL": "steel"}
+    for part in mesh.solids:
+        if not part.name.startswith("ceramic_"):
+            continue
+        X = part.points[part.elements[:, :20]]
+        name = "PLATE" + part.name.split("_")[1]
+        blocks.append(X); names.append(np.full(len(X), name, object)); tags.append(np.full((len(X), 20), -1))
+        n = part.poling[0] / np.linalg.norm(part.poling[0])
+        e_z = np.array([0.0, 0.0, 1.0])
+        e_t = np.cross(e_z, n)
+        e_t /= np.linalg.norm(e_t)
+        orientations[name] = (e_t, e_z)
+        materials[name] = part.material
+    z_clamp = 0.0
+    if not foot:
+        quads, stem, _ = base_section(c2, shell, d)
+        X, is_stem, z_clamp = _base_hex(c2, quads, stem, d)
+        blocks.append(X); names.append(np.where(is_stem, "STEM", "DISK").astype(object))
+        tags.append(np.full((len(X), 20), -1))
+        materials["DISK"] = materials["STEM"] = case.base.material
+    X = np.concatenate(blocks)
+    setname = np.concatenate(names)
+    tag = np.concatenate(tags)
+    flip = _hex20_jacobian_sign(X) < 0
+    X[flip] = X[flip][:, _SWAP]
+    tag[flip] = tag[flip][:, _SWAP]
+    scale = float(np.abs(X).max())
+    ids, points = _merge(X.reshape(-1, 3), 1e-9 * scale)
+    elements = ids.reshape(-1, 20)
+    sets = {}
+    for s in dict.fromkeys(setname.tolist()):
+        sets[s] = np.flatnonzero(setname == s)
+    clamp = np.flatnonzero(np.abs(points[:, 2] - z_clamp) < 1e-9 * scale)
+    mid_nodes = np.unique(elements[tag >= 0])
+    meta = {"case": case.name, "density": dataclasses.asdict(d), "foot": foot,
+            "n_theta_elements": int(mesh.meta["n_theta_elements"]), "n_z_elements": int(mesh.meta["n_z_elements"])}
+    return SolidModel(points=points, elements=elements, element_sets=sets, materials=materials,
+                      orientations=orientations, clamp=clamp, wall_mid=mid_nodes, meta=meta)
+
+
+# ---------------------------------------------------------------------------------------------
+# Checks of the mesh (pure numpy, no ccx)
+# ---------------------------------------------------------------------------------------------
+
+_GAUSS3 = (np.array([-math.sqrt(0.6), 0.0, math.sqrt(0.6)]), np.array([5.0, 8.0, 5.0]) / 9.0)
+
+
+def _hex20_shape_derivatives(xi, eta, zeta):
+    """(20, 3) derivatives of the C3D20 serendipity shape functions at one point."""
+    o = HEX20_OFFSETS - 1.0                   # node natural coordinates in {-1, 0, 1}
+    dN = np.zeros((20, 3))
+    for k, (a, b, c) in enumerate(o):
+        if a != 0 and b != 0 and c != 0:      # corner
+            f = (1 + a * xi), (1 + b * eta), (1 + c * zeta)
+            s = a * xi + b * eta + c * zeta - 2
+            dN[k, 0] = 0.125 * a * f[1] * f[2] * (s + f[0])
+            dN[k, 1] = 0.125 * b * f[0] * f[2] * (s + f[1])
+            dN[k, 2] = 0.125 * c * f[0] * f[1] * (s + f[2])
+        else:                                  # mid-edge: the zero coordinate is the edge's
+            q = [xi, eta, zeta]
+            n = [a, b, c]
+            z = [i for i in range(3) if n[i] == 0][0]
+            o1, o2 = [i for i in range(3) if i != z]
+            g = 1 - q[z] ** 2
+            h1, h2 = 1 + n[o1] * q[o1], 1 + n[o2] * q[o2]
+            dN[k, z] = 0.25 * (-2 * q[z]) * h1 * h2
+            dN[k, o1] = 0.25 * g * n[o1] * h2
+            dN[k, o2] = 0.25 * g * h1 * n[o2]
+    return dN
+
+
+def element_volumes(model: SolidModel) -> np.ndarray:
+    """Volume of every element (3×3×3 Gauss on the serendipity geometry) [m³], and raises if a
+    Jacobian is not positive at a Gauss point."""
+    x, w = _GAUSS3
+    X = model.points[model.elements]
+    vol = np.zeros(len(X))
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                dN = _hex20_shape_derivatives(x[i], x[j], x[k])
+                J = np.einsum("enx,nd->exd", X, dN)
+                det = np.linalg.det(J)
+                if det.min() <= 0:
+                    raise ValueError(f"calculix_device: non-positive Jacobian in {int((det <= 0).sum())} elements")
+                vol += w[i] * w[j] * w[k] * det
+    return vol
+
+
+def free_faces(model: SolidModel) -> np.ndarray:
+    """(F, 4) sorted corner ids of the element faces used by exactly one element (the model's
+    boundary; a face inside the body listed here means a missing merge)."""
+    faces = np.array([[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
+    f = np.sort(model.elements[:, faces].reshape(-1, 4), axis=1)
+    uniq, count = np.unique(f, axis=0, return_counts=True)
+    return uniq[count == 1]
+
+
+# ---------------------------------------------------------------------------------------------
+# Deck, run, results
+# ---------------------------------------------------------------------------------------------
+
+def _lines(values, per=8, fmt="{:.12g}"):
+    values = list(values)
+    return "\n".join(", ".join(fmt.format(v) for v in values[i:i + per]) for i in range(0, len(values), per))
+
+
+def write_deck(model: SolidModel, case, path, n_modes: int = 20) -> Path:
+    """Write the CalculiX input deck (``path``, .inp) of ``model``: nodes, C3D20R elements per
+    set, materials (steel isotropic; piezo c^E anisotropic in each plate's frame), the clamp,
+    and a *FREQUENCY step of ``n_modes`` modes printing the wall's mid-surface displacements."""
+    from gyrofem.fem.materials import PiezoelectricMaterial
+    path = Path(path)
+    out = ["*HEADING", f"gyrofem.validation.calculix_device: case {case.name}, "
+                       f"density {json.dumps(model.meta['density'], sort_keys=True)}, foot={model.meta['foot']}",
+           "*NODE, NSET=NALL"]
+    pts = model.points
+    out.extend(f"{i + 1}, {p[0]:.12e}, {p[1]:.12e}, {p[2]:.12e}" for i, p in enumerate(pts))
+    eid = 0
+    for name, idx in model.element_sets.items():
+        out.append(f"*ELEMENT, TYPE=C3D20R, ELSET={name}")
+        for e in model.elements[idx]:
+            eid += 1
+            n = (e + 1).tolist()
+            out.append(f"{eid}, " + ", ".join(map(str, n[:15])) + ",")
+            out.append(", ".join(map(str, n[15:])))
+    out.append("*NSET, NSET=CLAMP")
+    out.append(_lines(model.clamp + 1, per=16, fmt="{:d}"))
+    out.append("*NSET, NSET=WMID")
+    out.append(_lines(model.wall_mid + 1, per=16, fmt="{:d}"))
+    written = set()
+    for name, mat_name in model.materials.items():
+        mat = case.material(mat_name)
+        key = mat_name.upper().replace("-", "")
+        if key in written:
+            continue
+        written.add(key)
+        out.append(f"*MATERIAL, NAME={key}")
+        if isinstance(mat, PiezoelectricMaterial):
+            out.append("*ELASTIC, TYPE=ANISO")
+            out.append(_lines(aniso_constants(short_circuit_stiffness(mat))))
+        else:
+            out.append("*ELASTIC")
+            out.append(f"{mat.youngs_modulus:.12g}, {mat.poisson_ratio:.12g}")
+        out.append("*DENSITY")
+        out.append(f"{mat.density:.12g}")
+    for name, (a, b) in model.orientations.items():
+        out.append(f"*ORIENTATION, NAME=OR{name}, SYSTEM=RECTANGULAR")
+        out.append(_lines(list(a) + list(b)))
+    for name, mat_name in model.materials.items():
+        key = mat_name.upper().replace("-", "")
+        orient = f", ORIENTATION=OR{name}" if name in model.orientations else ""
+        out.append(f"*SOLID SECTION, ELSET={name}, MATERIAL={key}{orient}")
+    out += ["*BOUNDARY", "CLAMP, 1, 3", "*STEP", "*FREQUENCY, SOLVER=SPOOLES", f"{int(n_modes)}",
+            "*NODE PRINT, NSET=WMID", "U", "*END STEP", ""]
+    path.write_text("\n".join(out))
+    return path
+
+
+def ccx_executable() -> str | None:
+    """Path of the CalculiX solver (``ccx`` on PATH or $GYROFEM_CCX), None if not installed."""
+    exe = os.environ.get("GYROFEM_CCX") or shutil.which("ccx")
+    return exe if exe and Path(exe).exists() else None
+
+
+def ccx_version(exe: str) -> str:
+    out = subprocess.run([exe, "-v"], capture_output=True, text=True).stdout
+    m = re.search(r"Version\s+([\w.]+)", out)
+    return m.group(1) if m else out.strip()
+
+
+def run_ccx(deck: Path, threads: int = 2) -> dict:
+    """Run ccx on ``deck`` (.inp) in its folder; wall and CPU seconds and the child's peak RSS."""
+    exe = ccx_executable()
+    if exe is None:
+        raise RuntimeError("ccx (CalculiX) is not installed (apt-get install calculix-ccx)")
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads), CCX_NPROC_EQUATION_SOLVER=str(threads))
+    t0 = time.perf_counter()
+    with open(deck.with_suffix(".log"), "w") as log:
+        p = subprocess.Popen([exe, "-i", deck.stem], cwd=deck.parent, stdout=log, stderr=subprocess.STDOUT, env=env)
+        _, status, ru = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t0
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0:
+        tail = deck.with_suffix(".log").read_text()[-2000:]
+        raise RuntimeError(f"ccx failed (exit {p.returncode}) on {deck}:\n{tail}")
+    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "peak_rss_mb": ru.ru_maxrss / 1024.0,
+            "ccx": exe, "ccx_version": ccx_version(exe), "threads": threads}
+
+
+def read_frequencies(dat: Path) -> np.ndarray:
+    """Frequencies [Hz] of the eigenvalue table in a ccx .dat file."""
+    text = Path(dat).read_text()
+    block = text.split("E I G E N V A L U E   O U T P U T")[1]
+    freqs = []
+    for line in block.splitlines():
+        parts = line.split()
+        if len(parts) == 5 and parts[0].isdigit():
+            freqs.append(float(parts[3]))
+        elif freqs and not line.strip():
+            if len(freqs) > 0:
+                pass
+        if "P A R T I C I P A T I O N" in line:
+            break
+    return np.array(freqs)
+
+
+def read_mode_displacements(dat: Path, n_nodes: int) -> np.ndarray:
+    """(modes, nodes, 3) displacements of the printed node set per mode, in node-id order."""
+    text = Path(dat).read_text()
+    chunks = re.split(r"displacements \(vx,vy,vz\) for set WMID and time", text)[1:]
+    modes = []
+    for ch in chunks:
+        rows = []
+        for line in ch.splitlines()[1:]:
+            parts = line.split()
+            if len(parts) != 4:
+                if rows:
+                    break
+                continue
+            rows.append([float(v) for v in parts])
+        a = np.array(rows)
+        a = a[np.argsort(a[:, 0])]
+        modes.append(a[:, 1:])
+    return np.array(modes)
+
+
+def classify(points: np.ndarray, U: np.ndarray, n_max: int = 8):
+    """Per mode: (n, component, fraction) — the dominant circumferential harmonic n of the
+    wall's mid-surface displacement (u_r, u_θ, u_z), the component carrying most of it, and that
+    harmonic's share of the displacement's squared norm. n = 0 with u_θ is torsion."""
+    theta = np.arctan2(points[:, 1], points[:, 0])
+    c, s = np.cos(theta), np.sin(theta)
+    out = []
+    for u in U:
+        comp = np.stack([c * u[:, 0] + s * u[:, 1], -s * u[:, 0] + c * u[:, 1], u[:, 2]])   # r, θ, z
+        zkey = np.round(points[:, 2] / (1e-7 * np.abs(points).max())).astype(np.int64)
+        energy = np.zeros((n_max + 1, 3))
+        for zk in np.unique(zkey):
+            sel = zkey == zk
+            if sel.sum() < 2 * n_max + 2:
+                continue
+            e = np.exp(-1j * np.outer(np.arange(n_max + 1), theta[sel]))
+            energy += np.abs(e @ comp[:, sel].T) ** 2
+        n, k = np.unravel_index(np.argmax(energy), energy.shape)
+        out.append((int(n), "r θ z".split()[k], float(energy[n].sum() / energy.sum())))
+    return out
+
+
+def label(n: int, comp: str) -> str:
+    if n == 0:
+        return {"θ": "torsion", "z": "axial", "r": "breathing"}[comp]
+    return f"n={n}"
+
+
+def summarize(freqs: np.ndarray, classes) -> dict:
+    """Mode families: the lowest n = 1 pair, n = 2 pair, torsion (means, and pair splits) [Hz]."""
+    lab = [label(n, comp) for n, comp, _ in classes]
+    out = {}
+    for key, want in (("n1", "n=1"), ("n2", "n=2"), ("torsion", "torsion")):
+        idx = [i for i, l in enumerate(lab) if l == want]
+        if not idx:
+            continue
+        if want == "torsion":
+            out[key] = float(freqs[idx[0]])
+        else:
+            pair = freqs[idx[:2]]
+            out[key] = float(pair.mean())
+            out[key + "_split"] = float(pair[-1] - pair[0]) if len(pair) == 2 else None
+    out["modes"] = [{"f_hz": float(f), "label": l, "share": float(sh)} for f, l, (_, _, sh) in zip(freqs, lab, classes)]
+    return out
+
+
+def analyse(case, density: Density, workdir, *, foot: bool = False, n_modes: int = 20, threads: int = 2) -> dict:
+    """Mesh, write, run ccx, read and classify one level; returns frequencies, sizes and cost."""
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    model = solid_model(case, density, foot=foot)
+    tag = "foot" if foot else "device"
+    deck = write_deck(model, case, workdir / f"{tag}_{density.n_axial}_{density.disk_layers}.inp", n_modes)
+    t_mesh = time.perf_counter() - t0
+    cost = run_ccx(deck, threads=threads)
+    freqs = read_frequencies(deck.with_suffix(".dat"))
+    U = read_mode_displacements(deck.with_suffix(".dat"), len(model.wall_mid))
+    classes = classify(model.points[np.sort(model.wall_mid)], U)
+    res = summarize(freqs, classes)
+    res.update({"density": dataclasses.asdict(density), "nodes": int(len(model.points)),
+                "elements": int(len(model.elements)), "dofs": model.n_dofs, "mesh_s": t_mesh,
+                "n_theta_elements": model.meta["n_theta_elements"], "deck": str(deck), **cost})
+    return res
+
+
+def richardson(levels, values) -> dict:
+    """f(s) = f∞ + C s^−p through the three finest (s, f) points: p from the two differences
+    (solved by bisection for unequal ratios), f∞, and |f_finest − f∞| as the error estimate."""
+    s = np.asarray(levels, float)[-3:]
+    f = np.asarray(values, float)[-3:]
+    d1, d2 = f[1] - f[0], f[2] - f[1]
+    if d1 == 0 or d2 / d1 <= 0:
+        return {"f_inf": float(f[-1]), "p": None, "error": float(abs(d2)), "monotone": False}
+    ratio = d2 / d1
+
+    def g(p):
+        return (s[2] ** -p - s[1] ** -p) / (s[1] ** -p - s[0] ** -p) - ratio
+    lo, hi = 1e-3, 20.0
+    if g(lo) * g(hi) > 0:
+        return {"f_inf": float(f[-1]), "p": None, "error": float(abs(d2)), "monotone": True}
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if g(lo) * g(mid) <= 0:
+            hi = mid
+        else:
+            lo = mid
+    p = 0.5 * (lo + hi)
+    C = d2 / (s[2] ** -p - s[1] ** -p)
+    finf = f[2] - C * s[2] ** -p
+    return {"f_inf": float(finf), "p": float(p), "error": float(abs(f[2] - finf)), "monotone": True}
+
+
+def main(argv=None) -> int:
+    import argparse
+    from gyrofem.fem.case import default_case, load_case
+    ap = argparse.ArgumentParser(prog="python -m gyrofem.validation.calculix_device", description=__doc__.split("\n")[0])
+    ap.add_argument("case", nargs="?", help="case file (default: the reference device)")
+    ap.add_argument("--levels", default="1,1.5,2", help="refinement levels s (comma-separated)")
+    ap.add_argument("--workdir", default="calculix_device", help="folder for decks and ccx output")
+    ap.add_argument("--json", help="write the results as JSON here")
+    ap.add_argument("--foot", action="store_true", help="no base: the wall clamped at its foot")
+    ap.add_argument("--modes", type=int, default=20)
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args(argv)
+    try:
+        levels = [float(x) for x in args.levels.split(",")]
+        if not levels or min(levels) <= 0:
+            raise ValueError
+    except ValueError:
+        print(f"--levels: expected positive numbers separated by commas, got {args.levels!r}", file=sys.stderr)
+        return 2
+    if ccx_executable() is None:
+        print("ccx: CalculiX is not installed (apt-get install calculix-ccx)", file=sys.stderr)
+        return 2
+    try:
+        case = load_case(args.case) if args.case else default_case()
+    except Exception as exc:   # the case reader's one-line message
+        print(str(exc), file=sys.stderr)
+        return 2
+    runs = []
+    for s in levels:
+        r = analyse(case, Density.level(s), Path(args.workdir) / f"s{s:g}", foot=args.foot,
+                    n_modes=args.modes, threads=args.threads)
+        r["level"] = s
+        runs.append(r)
+        print(f"s = {s:g}: {r['dofs']} DOFs, n=1 {r.get('n1', float('nan')):.2f} Hz, "
+              f"n=2 {r.get('n2', float('nan')):.2f} Hz (split {r.get('n2_split') or 0:.3f}), "
+              f"torsion {r.get('torsion', float('nan')):.2f} Hz; ccx {r['wall_s']:.0f} s wall, "
+              f"{r['cpu_s']:.0f} s CPU, {r['peak_rss_mb']:.0f} MB", flush=True)
+    summary = {"case": case.name, "runs": runs}
+    if len(runs) >= 3:
+        for key in ("n1", "n2", "torsion"):
+            if all(key in r for r in runs):
+                summary[key] = richardson([r["level"] for r in runs], [r[key] for r in runs])
+                x = summary[key]
+                print(f"{key}: limit {x['f_inf']:.2f} Hz ± {x['error']:.2f} (p = {x['p']})")
+    from gyrofem.version import __version__
+    summary["provenance"] = {"code_version": __version__, "script": "gyrofem.validation.calculix_device",
+                             "date_utc": time.strftime("%Y-%m-%d", time.gmtime()), "units": "Hz"}
+    if args.json:
+        Path(args.json).write_text(json.dumps(summary, indent=1, sort_keys=True))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -110,3 +110,63 @@ def test_richardson_recovers_a_power_law():
     f = [100.0 + 3.0 * x ** -1.3 for x in s]
     r = cd.richardson(s, f)
     assert r["f_inf"] == pytest.approx(100.0, abs=1e-9) and r["p"] == pytest.approx(1.3, abs=1e-9)
+
+
+@pytest.mark.skipif(cd.ccx_executable() is None, reason="CalculiX (ccx) is not installed")
+def test_ccx_reads_the_plate_material_in_its_frame(tmp_path):
+    """One PZT-5A cube (C3D20, its edges along the plate frame e_θ, e_z, n at θ = 30°, written by
+    ``write_deck``) under uniform uniaxial stress σ along n, then along e_θ: the strains must be
+    the compliance's columns, ε = s^E σ (s13, s13, s33) and (s11, s12, s13), exactly (a linear
+    displacement field), so ccx reads the ANISO order and the *ORIENTATION as intended.
+    Rigid motions are removed by constraints the homogeneous strain satisfies (origin fixed;
+    the corners on e_θ and e_z keep u·n = 0, the one on e_θ u_z = 0)."""
+    import subprocess
+    phi = np.radians(30.0)
+    n = np.array([np.cos(phi), np.sin(phi), 0.0])
+    e_z = np.array([0.0, 0.0, 1.0])
+    e_t = np.cross(e_z, n)
+    a = 1e-3
+    lattice = np.stack(np.meshgrid(*[np.arange(3)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+    offsets = cd.HEX20_OFFSETS
+    keep = [int(np.flatnonzero((lattice == o).all(1))[0]) for o in offsets]
+    local = lattice[keep] * (a / 2)
+    points = local[:, :1] * e_t + local[:, 1:2] * e_z + local[:, 2:3] * n
+    model = cd.SolidModel(points=points, elements=np.arange(20)[None, :], element_sets={"PLATE1": np.array([0])},
+                          materials={"PLATE1": "PZT-5A"}, orientations={"PLATE1": (e_t, e_z)},
+                          clamp=np.array([], int), wall_mid=np.array([], int), meta={"density": {}, "foot": False})
+    sigma = 1e6
+
+    def node(x):
+        return int(np.flatnonzero((np.abs(local - np.asarray(x) * a) < 1e-12).all(1))[0]) + 1
+
+    def face_loads(axis, direction):
+        lines = []
+        for side, sign in ((0.0, -1.0), (1.0, 1.0)):
+            on = np.flatnonzero(np.abs(local[:, axis] - side * a) < 1e-12)
+            for k in on:
+                corner = np.count_nonzero(np.isclose(local[k], 0.0) | np.isclose(local[k], a)) == 3
+                f = sign * sigma * a * a * (-1.0 / 12.0 if corner else 1.0 / 3.0) * direction
+                lines += [f"{k + 1}, {j + 1}, {f[j]:.12e}" for j in range(3)]
+        return lines
+
+    o, A, B = node([0, 0, 0]), node([1, 0, 0]), node([0, 1, 0])
+    step = ["*BOUNDARY", f"{o}, 1, 3", f"{A}, 3, 3", "*EQUATION", "2", f"{A}, 1, {n[0]:.15f}, {A}, 2, {n[1]:.15f}",
+            "*EQUATION", "2", f"{B}, 1, {n[0]:.15f}, {B}, 2, {n[1]:.15f}"]
+    for axis, direction in ((2, n), (0, e_t)):
+        step += ["*STEP", "*STATIC", "*CLOAD, OP=NEW", *face_loads(axis, direction),
+                 "*NODE PRINT, NSET=NALL", "U", "*END STEP"]
+    deck = cd.write_deck(model, default_case(), tmp_path / "cube.inp", element_type="C3D20", step="\n".join(step) + "\n")
+    subprocess.run([cd.ccx_executable(), "-i", "cube"], cwd=tmp_path, check=True, capture_output=True)
+    text = (tmp_path / "cube.dat").read_text()
+    blocks = text.split("displacements (vx,vy,vz) for set NALL")[1:]
+    assert len(blocks) == 2
+    s = PZT5A_DATA
+    for block, want in zip(blocks, ((s.s13E, s.s13E, s.s33E), (s.s11E, s.s12E, s.s13E))):
+        rows = [line.split() for line in block.splitlines()[1:] if len(line.split()) == 4]
+        u = np.array([[float(v) for v in r[1:]] for r in rows])[np.argsort([int(r[0]) for r in rows])]
+        # the strain as the least-squares gradient of u over the nodes, in the plate frame
+        R = np.stack([e_t, e_z, n])
+        grad = np.linalg.lstsq(np.c_[local, np.ones(20)], u @ R.T, rcond=None)[0][:3]
+        eps = 0.5 * (grad + grad.T)
+        assert np.allclose(np.diag(eps), np.array(want) * sigma, rtol=2e-5)
+        assert np.abs(eps - np.diag(np.diag(eps))).max() < 1e-5 * np.abs(eps).max()

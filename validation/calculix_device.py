@@ -101,9 +101,15 @@ class Density:
     disk_layers: int = 6
 
     @classmethod
-    def level(cls, s: float) -> "Density":
+    def level(cls, s: float, n_circumferential: int = 40) -> "Density":
+        """Every count of the default multiplied by ``s`` (rounded), except the wall's
+        circumferential target, given apart: the product's mesher puts 6·8 elements between the
+        flats' and plates' edges, so the reference device only takes 48 or 96 elements around
+        (targets ≤ 40 and 48–80) and the θ direction cannot follow s."""
         base = cls()
-        return cls(**{f.name: max(1, int(round(getattr(base, f.name) * s))) for f in dataclasses.fields(cls)})
+        counts = {f.name: max(1, int(round(getattr(base, f.name) * s))) for f in dataclasses.fields(cls)}
+        counts["n_circumferential"] = int(n_circumferential)
+        return cls(**counts)
 
 
 #: grading exponent q of ``graded`` (element size at a graded end ∝ (1/n)^q)
@@ -487,10 +493,12 @@ def _lines(values, per=8, fmt="{:.12g}"):
     return "\n".join(", ".join(fmt.format(v) for v in values[i:i + per]) for i in range(0, len(values), per))
 
 
-def write_deck(model: SolidModel, case, path, n_modes: int = 20) -> Path:
-    """Write the CalculiX input deck (``path``, .inp) of ``model``: nodes, C3D20R elements per
-    set, materials (steel isotropic; piezo c^E anisotropic in each plate's frame), the clamp,
-    and a *FREQUENCY step of ``n_modes`` modes printing the wall's mid-surface displacements."""
+def write_deck(model: SolidModel, case, path, n_modes: int = 20, *, element_type: str = "C3D20R",
+               step: str | None = None) -> Path:
+    """Write the CalculiX input deck (``path``, .inp) of ``model``: nodes, ``element_type``
+    elements per set, materials (steel isotropic; piezo c^E anisotropic in each plate's frame),
+    the clamp, and a *FREQUENCY step of ``n_modes`` modes printing the wall's mid-surface
+    displacements (or the given ``step`` text instead)."""
     from gyrofem.fem.materials import PiezoelectricMaterial
     path = Path(path)
     out = ["*HEADING", f"gyrofem.validation.calculix_device: case {case.name}, "
@@ -500,16 +508,16 @@ def write_deck(model: SolidModel, case, path, n_modes: int = 20) -> Path:
     out.extend(f"{i + 1}, {p[0]:.12e}, {p[1]:.12e}, {p[2]:.12e}" for i, p in enumerate(pts))
     eid = 0
     for name, idx in model.element_sets.items():
-        out.append(f"*ELEMENT, TYPE=C3D20R, ELSET={name}")
+        out.append(f"*ELEMENT, TYPE={element_type}, ELSET={name}")
         for e in model.elements[idx]:
             eid += 1
             n = (e + 1).tolist()
             out.append(f"{eid}, " + ", ".join(map(str, n[:15])) + ",")
             out.append(", ".join(map(str, n[15:])))
-    out.append("*NSET, NSET=CLAMP")
-    out.append(_lines(model.clamp + 1, per=16, fmt="{:d}"))
-    out.append("*NSET, NSET=WMID")
-    out.append(_lines(model.wall_mid + 1, per=16, fmt="{:d}"))
+    for set_name, nodes in (("CLAMP", model.clamp), ("WMID", model.wall_mid)):
+        if len(nodes):
+            out.append(f"*NSET, NSET={set_name}")
+            out.append(_lines(np.asarray(nodes) + 1, per=16, fmt="{:d}"))
     written = set()
     for name, mat_name in model.materials.items():
         mat = case.material(mat_name)
@@ -533,8 +541,11 @@ def write_deck(model: SolidModel, case, path, n_modes: int = 20) -> Path:
         key = mat_name.upper().replace("-", "")
         orient = f", ORIENTATION=OR{name}" if name in model.orientations else ""
         out.append(f"*SOLID SECTION, ELSET={name}, MATERIAL={key}{orient}")
-    out += ["*BOUNDARY", "CLAMP, 1, 3", "*STEP", "*FREQUENCY, SOLVER=SPOOLES", f"{int(n_modes)}",
-            "*NODE PRINT, NSET=WMID", "U", "*END STEP", ""]
+    if step is None:
+        out += ["*BOUNDARY", "CLAMP, 1, 3", "*STEP", "*FREQUENCY, SOLVER=SPOOLES", f"{int(n_modes)}",
+                "*NODE PRINT, NSET=WMID", "U", "*END STEP", ""]
+    else:
+        out.append(step)
     path.write_text("\n".join(out))
     return path
 
@@ -700,12 +711,74 @@ def richardson(levels, values) -> dict:
     return {"f_inf": float(finf), "p": float(p), "error": float(abs(f[2] - finf)), "monotone": True}
 
 
+#: the study's mesh family: refinement levels of every count but θ (48 elements around), and the
+#: θ check (96 around) at the coarsest level
+STUDY_LEVELS = (1.0, 1.5, 2.0)
+STUDY_THETA_TARGET = 80
+
+
+def study(case, workdir, *, levels=STUDY_LEVELS, theta_target: int | None = STUDY_THETA_TARGET,
+          foot: bool = False, n_modes: int = 20, threads: int = 2, log=print) -> dict:
+    """The convergence study: ``levels`` at the default θ lattice (48 around), Richardson in s
+    (``richardson``), and the θ correction Δθ = f(s₀, 96 around) − f(s₀, 48 around) at the
+    coarsest level s₀, added to the limit: f∞ = f∞(s) + Δθ. The θ direction is smooth (the
+    reentrant edges are circles), so the rest of its error is taken as |Δθ|/15 (quadratic
+    elements, O(h⁴)), and the estimate is |f_finest − f∞(s)| + |Δθ|/15."""
+    workdir = Path(workdir)
+    runs = []
+    for s in levels:
+        r = analyse(case, Density.level(s), workdir / f"s{s:g}_c40", foot=foot, n_modes=n_modes, threads=threads)
+        r["level"] = s
+        runs.append(r)
+        log(_run_line(r))
+    theta = None
+    if theta_target:
+        theta = analyse(case, Density.level(levels[0], theta_target), workdir / f"s{levels[0]:g}_c{theta_target}",
+                        foot=foot, n_modes=n_modes, threads=threads)
+        theta["level"] = levels[0]
+        log(_run_line(theta))
+    return combine(case, runs, theta, log=log)
+
+
+def combine(case, runs, theta=None, log=print) -> dict:
+    """Limits of n = 1, n = 2 and torsion from the level runs (and the θ run), see ``study``."""
+    out = {"case": case.name, "runs": runs, "theta_run": theta}
+    for key in ("n1", "n2", "torsion"):
+        if len(runs) < 3 or not all(key in r for r in runs):
+            continue
+        rich = richardson([r["level"] for r in runs], [r[key] for r in runs])
+        res = {"richardson": rich, "f_inf": rich["f_inf"], "error": rich["error"]}
+        if theta is not None and key in theta:
+            d = theta[key] - runs[0][key]
+            res.update({"theta_correction": d, "f_inf": rich["f_inf"] + d, "error": rich["error"] + abs(d) / 15.0})
+        out[key] = res
+        log(f"{key}: limit {res['f_inf']:.2f} Hz ± {res['error']:.2f} (Richardson p = {rich['p']}, "
+            f"θ correction {res.get('theta_correction', 0.0):+.2f} Hz)")
+    from gyrofem.version import __version__
+    exe = ccx_executable()
+    out["provenance"] = {"code_version": __version__, "script": "python -m gyrofem.validation.calculix_device",
+                         "ccx_version": ccx_version(exe) if exe else None,
+                         "date_utc": time.strftime("%Y-%m-%d", time.gmtime()), "units": "Hz, s, MB"}
+    return out
+
+
+def _run_line(r: dict) -> str:
+    return (f"s = {r['level']:g}, {r['n_theta_elements']} around: {r['dofs']} DOFs, n=1 {r.get('n1', float('nan')):.2f} Hz, "
+            f"n=2 {r.get('n2', float('nan')):.2f} Hz (split {r.get('n2_split') or 0:.3f}), "
+            f"torsion {r.get('torsion', float('nan')):.2f} Hz; ccx {r['wall_s']:.0f} s wall, "
+            f"{r['cpu_s']:.0f} s CPU, {r['peak_rss_mb']:.0f} MB")
+
+
 def main(argv=None) -> int:
     import argparse
     from gyrofem.fem.case import default_case, load_case
     ap = argparse.ArgumentParser(prog="python -m gyrofem.validation.calculix_device", description=__doc__.split("\n")[0])
     ap.add_argument("case", nargs="?", help="case file (default: the reference device)")
-    ap.add_argument("--levels", default="1,1.5,2", help="refinement levels s (comma-separated)")
+    ap.add_argument("--study", action="store_true",
+                    help="the convergence study: levels 1, 1.5, 2 (48 around) and the θ check (96 around) at level 1")
+    ap.add_argument("--levels", default="1", help="refinement levels s (comma-separated) when not --study")
+    ap.add_argument("--circumferential", type=int, default=40,
+                    help="the wall mesher's target elements around (40 → 48, 48–80 → 96 on the reference device)")
     ap.add_argument("--workdir", default="calculix_device", help="folder for decks and ccx output")
     ap.add_argument("--json", help="write the results as JSON here")
     ap.add_argument("--foot", action="store_true", help="no base: the wall clamped at its foot")
@@ -719,6 +792,9 @@ def main(argv=None) -> int:
     except ValueError:
         print(f"--levels: expected positive numbers separated by commas, got {args.levels!r}", file=sys.stderr)
         return 2
+    if args.modes < 1 or args.threads < 1:
+        print("--modes/--threads: expected a positive integer", file=sys.stderr)
+        return 2
     if ccx_executable() is None:
         print("ccx: CalculiX is not installed (apt-get install calculix-ccx)", file=sys.stderr)
         return 2
@@ -727,26 +803,20 @@ def main(argv=None) -> int:
     except Exception as exc:   # the case reader's one-line message
         print(str(exc), file=sys.stderr)
         return 2
-    runs = []
-    for s in levels:
-        r = analyse(case, Density.level(s), Path(args.workdir) / f"s{s:g}", foot=args.foot,
-                    n_modes=args.modes, threads=args.threads)
-        r["level"] = s
-        runs.append(r)
-        print(f"s = {s:g}: {r['dofs']} DOFs, n=1 {r.get('n1', float('nan')):.2f} Hz, "
-              f"n=2 {r.get('n2', float('nan')):.2f} Hz (split {r.get('n2_split') or 0:.3f}), "
-              f"torsion {r.get('torsion', float('nan')):.2f} Hz; ccx {r['wall_s']:.0f} s wall, "
-              f"{r['cpu_s']:.0f} s CPU, {r['peak_rss_mb']:.0f} MB", flush=True)
-    summary = {"case": case.name, "runs": runs}
-    if len(runs) >= 3:
-        for key in ("n1", "n2", "torsion"):
-            if all(key in r for r in runs):
-                summary[key] = richardson([r["level"] for r in runs], [r[key] for r in runs])
-                x = summary[key]
-                print(f"{key}: limit {x['f_inf']:.2f} Hz ± {x['error']:.2f} (p = {x['p']})")
-    from gyrofem.version import __version__
-    summary["provenance"] = {"code_version": __version__, "script": "gyrofem.validation.calculix_device",
-                             "date_utc": time.strftime("%Y-%m-%d", time.gmtime()), "units": "Hz"}
+    if case.base is None and not args.foot:
+        print("case: no [base] (use --foot for the wall clamped at its foot)", file=sys.stderr)
+        return 2
+    if args.study:
+        summary = study(case, args.workdir, foot=args.foot, n_modes=args.modes, threads=args.threads)
+    else:
+        runs = []
+        for s in levels:
+            r = analyse(case, Density.level(s, args.circumferential), Path(args.workdir) / f"s{s:g}_c{args.circumferential}",
+                        foot=args.foot, n_modes=args.modes, threads=args.threads)
+            r["level"] = s
+            runs.append(r)
+            print(_run_line(r), flush=True)
+        summary = combine(case, runs)
     if args.json:
         Path(args.json).write_text(json.dumps(summary, indent=1, sort_keys=True))
     return 0

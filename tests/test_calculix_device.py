@@ -78,6 +78,32 @@ def test_deck_mesh_is_one_merged_continuum(coarse):
     assert np.hypot(*m.points[m.clamp, :2].T).max() <= b.stem_radius * (1 + 1e-12)
 
 
+def test_quarter_models(coarse):
+    """The deck's mesh is mirror symmetric about y = 0 and x = 0 (node for node), so a quadrant
+    with the mirror conditions carries exactly the whole model's modes of that class; the
+    quadrant holds a quarter of the elements and none crosses a plane."""
+    from scipy.spatial import cKDTree
+    case, m = coarse
+    tree = cKDTree(m.points)
+    scale = np.abs(m.points).max()
+    for S in (np.diag([1.0, -1.0, 1.0]), np.diag([-1.0, 1.0, 1.0])):
+        assert tree.query(m.points @ S)[0].max() < 1e-12 * scale
+    for kind, (dy, dx) in cd.QUARTER_CLASSES.items():
+        q = cd.quarter(m, kind)
+        assert 4 * len(q.elements) == len(m.elements)
+        assert q.points[:, :2].min() > -1e-12 * scale
+        assert q.symmetry["SYMY0"][1] == dy and q.symmetry["SYMX0"][1] == dx
+        assert np.allclose(q.points[q.symmetry["SYMY0"][0], 1], 0.0, atol=1e-12 * scale)
+        assert sum(len(v) for v in q.element_sets.values()) == len(q.elements)
+    # unfolding a rigid rotation about z (antisymmetric about both planes) gives the rotation
+    q = cd.quarter(m, "AA")
+    P = q.points[q.wall_mid]
+    U = np.stack([-P[:, 1], P[:, 0], 0 * P[:, 0]], axis=1)[None]
+    Pf, Uf = cd.unfold(P, U, "AA")
+    assert np.allclose(Uf[0], np.stack([-Pf[:, 1], Pf[:, 0], 0 * Pf[:, 0]], axis=1))
+    assert cd.classify(Pf, Uf)[0][:2] == (0, "θ")
+
+
 def test_deck_masses(coarse):
     """Masses of the deck's parts against the analytic geometry (validation/REFERENCES.md §4):
     base and plates to 1e-5 (quadratic arcs), the wall to 2e-3 (the flats' axial end steps are
@@ -170,3 +196,31 @@ def test_ccx_reads_the_plate_material_in_its_frame(tmp_path):
         eps = 0.5 * (grad + grad.T)
         assert np.allclose(np.diag(eps), np.array(want) * sigma, rtol=2e-5)
         assert np.abs(eps - np.diag(np.diag(eps))).max() < 1e-5 * np.abs(eps).max()
+
+
+@pytest.fixture(scope="module")
+def gyrofem_default():
+    """gyrofem's default device (shell wall, superelement base, shorted nets): n = 1 pair mean,
+    n = 2 pair mean and the torsion mode [Hz]."""
+    from gyrofem import meshes
+    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.fem.solvers.harmonic import coupled_pair
+    case = default_case()
+    res, ms = coupled_pair(assemble(meshes.build(case), case), n_modes=16, target_hz=None)
+    f = np.asarray(ms.frequencies_hz)
+    n1 = [i for i, c in enumerate(ms.classes) if c.n == 1][:2]
+    torsion = [i for i, c in enumerate(ms.classes) if c.n == 0 and c.radial_fraction < 0.5][:1]
+    return {"n2": float(np.mean(res.frequencies_hz)), "n1": float(f[n1].mean()), "torsion": float(f[torsion[0]])}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", ["n2", "n1", "torsion"])
+@pytest.mark.xfail(strict=True, reason="gyrofem's default device is stiffer than the converged 3-D model "
+                   "(n = 2 +0.4 %, n = 1 +0.8 %, torsion +0.4 %: the base corner and the rigid three-point "
+                   "shell-foot junction; the tie2 work on the base mesh and junction is to meet 0.05 % / 0.3 %)")
+def test_default_device_against_the_3d_reference(gyrofem_default, key):
+    """gyrofem's default result against the CalculiX reference (validation/references.py,
+    CALCULIX_DEVICE): n = 2 within 0.05 %, n = 1 and torsion within 0.3 % (issue tolerances)."""
+    from gyrofem.validation.references import CALCULIX_DEVICE, CALCULIX_DEVICE_RTOL
+    ref = CALCULIX_DEVICE[key + "_hz"]
+    assert gyrofem_default[key] == pytest.approx(ref, rel=CALCULIX_DEVICE_RTOL[key])

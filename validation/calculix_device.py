@@ -193,6 +193,7 @@ class SolidModel:
     clamp: np.ndarray
     wall_mid: np.ndarray
     meta: dict
+    symmetry: dict = dataclasses.field(default_factory=dict)   # set name -> (node indices, fixed dofs 1..3)
 
     @property
     def n_dofs(self) -> int:
@@ -250,11 +251,18 @@ def base_section(case, shell, d: Density):
     foot, is_corner = _foot_ring(shell)
     n2 = len(foot)
     N = n2 // 2
-    if N % 4:
-        raise ValueError(f"base_section: the wall has {N} elements around; the square block needs a multiple of 4")
+    if N % 8:
+        raise ValueError(f"base_section: the wall has {N} elements around; the square block needs a multiple of 8")
     if not is_corner[0::2].all():
         raise ValueError("base_section: the foot lattice does not alternate corner and mid nodes")
     m = N // 4
+    # the square's corners on the foot's corner nodes nearest 45°, 135°, ...: its mid-lines are
+    # then element edges on the planes x = 0 and y = 0 (the quarter models' mirror planes)
+    theta = np.arctan2(shell.mid[foot, 1], shell.mid[foot, 0])
+    j0 = int(np.argmin(np.abs(np.angle(np.exp(1j * (theta - np.pi / 4))))))
+    if j0 % 2:
+        raise ValueError("base_section: the foot has no element corner at 45°")
+    foot = np.roll(foot, -j0)
     phi = np.unwrap(np.arctan2(shell.mid[foot, 1], shell.mid[foot, 0]))
     u = np.stack([np.cos(phi), np.sin(phi)], axis=1)                     # (2N, 2)
     rs = case.base.stem_radius
@@ -427,6 +435,102 @@ def solid_model(case, density: Density | None = None, foot: bool = False) -> Sol
 
 
 # ---------------------------------------------------------------------------------------------
+# Quarter models (the device's mirror planes y = 0 and x = 0)
+# ---------------------------------------------------------------------------------------------
+
+#: mirror symmetry classes (about the plane y = 0, about the plane x = 0): fixed DOFs on each
+#: plane — symmetric: the normal component (u_y on y = 0, u_x on x = 0), antisymmetric: the
+#: in-plane ones. cos 2θ: SS; sin 2θ and torsion: AA; cos θ (rocking): SA (sin θ, AS, is its
+#: degenerate partner: the two form one 2-D representation of the 4-fold group with mirrors)
+QUARTER_CLASSES = {"SS": ((2,), (1,)), "AA": ((1, 3), (2, 3)), "SA": ((2,), (2, 3)), "AS": ((1, 3), (1,))}
+
+
+def quarter(model: SolidModel, kind: str) -> SolidModel:
+    """The quadrant x ≥ 0, y ≥ 0 of a model that is mirror symmetric about y = 0 and x = 0, with
+    the mirror conditions of ``kind`` (``QUARTER_CLASSES``) on the two planes. Its modes are
+    those of the whole model in that symmetry class (exactly, on a mirror-symmetric mesh)."""
+    centre = model.points[model.elements].mean(axis=1)
+    keep = (centre[:, 0] > 0) & (centre[:, 1] > 0)
+    used, inverse = np.unique(model.elements[keep], return_inverse=True)
+    elements = inverse.reshape(-1, 20)
+    points = model.points[used]
+    remap = np.full(len(model.points), -1)
+    remap[used] = np.arange(len(used))
+    old = np.flatnonzero(keep)
+    sets = {}
+    for name, idx in model.element_sets.items():
+        mapped = np.searchsorted(old, idx[keep[idx]])
+        if len(mapped):
+            sets[name] = mapped
+    scale = float(np.abs(points).max())
+    on_y0 = np.flatnonzero(np.abs(points[:, 1]) < 1e-9 * scale)
+    on_x0 = np.flatnonzero(np.abs(points[:, 0]) < 1e-9 * scale)
+    dofs_y0, dofs_x0 = QUARTER_CLASSES[kind]
+    sub = lambda nodes: remap[nodes][remap[nodes] >= 0]   # noqa: E731
+    return dataclasses.replace(model, points=points, elements=elements, element_sets=sets,
+                               materials={k: v for k, v in model.materials.items() if k in sets},
+                               orientations={k: v for k, v in model.orientations.items() if k in sets},
+                               clamp=sub(model.clamp), wall_mid=sub(model.wall_mid),
+                               meta={**model.meta, "quarter": kind},
+                               symmetry={"SYMY0": (on_y0, dofs_y0), "SYMX0": (on_x0, dofs_x0)})
+
+
+def unfold(points: np.ndarray, U: np.ndarray, kind: str):
+    """The whole ring of a quarter's points and mode displacements (modes, P, 3), mirrored by
+    the symmetry class: across y = 0 by S_y = diag(1, −1, 1), across x = 0 by S_x, with u(Sp) =
+    ±S u(p) (+ symmetric, − antisymmetric)."""
+    sy = 1.0 if kind[0] == "S" else -1.0
+    sx = 1.0 if kind[1] == "S" else -1.0
+    Sy, Sx = np.diag([1.0, -1.0, 1.0]), np.diag([-1.0, 1.0, 1.0])
+    P = [points, points @ Sy, points @ Sx, points @ Sy @ Sx]
+    V = [U, sy * U @ Sy, sx * U @ Sx, sx * sy * U @ Sy @ Sx]
+    return np.concatenate(P), np.concatenate(V, axis=1)
+
+
+def analyse_quarters(case, density: Density, workdir, *, foot: bool = False, n_modes: int = 10,
+                     threads: int = 2, kinds=("SS", "AA", "SA")) -> dict:
+    """The lowest modes of each mirror class from quarter models: n = 2 = mean of the lowest
+    n = 2 of SS (cos 2θ) and AA (sin 2θ), their difference the split; torsion the lowest of AA;
+    n = 1 the lowest of SA. Costs summed over the runs (peak RSS: the largest)."""
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    full = solid_model(case, density, foot=foot)
+    t_mesh = time.perf_counter() - t0
+    tag = "foot" if foot else "device"
+    res = {"density": dataclasses.asdict(density), "n_theta_elements": full.meta["n_theta_elements"],
+           "dofs_full": full.n_dofs, "mesh_s": t_mesh, "wall_s": 0.0, "cpu_s": 0.0, "peak_rss_mb": 0.0, "classes": {}}
+    found = {}
+    for kind in kinds:
+        q = quarter(full, kind)
+        deck = write_deck(q, case, workdir / f"{tag}_{density.n_axial}_{density.disk_layers}_{kind}.inp", n_modes)
+        cost = run_ccx(deck, threads=threads)
+        freqs = read_frequencies(deck.with_suffix(".dat"))
+        U = read_mode_displacements(deck.with_suffix(".dat"), len(q.wall_mid))
+        P, V = unfold(q.points[np.sort(q.wall_mid)], U, kind)
+        classes = classify(P, V)
+        labels = [label(n, comp) for n, comp, _ in classes]
+        res["classes"][kind] = {"dofs": q.n_dofs - 0, "modes": [{"f_hz": float(f), "label": lb, "share": float(sh)}
+                                                                 for f, lb, (_, _, sh) in zip(freqs, labels, classes)],
+                                "deck": str(deck), **cost}
+        res["wall_s"] += cost["wall_s"]
+        res["cpu_s"] += cost["cpu_s"]
+        res["peak_rss_mb"] = max(res["peak_rss_mb"], cost["peak_rss_mb"])
+        res["ccx_version"] = cost["ccx_version"]
+        for f, lb in zip(freqs, labels):
+            found.setdefault((kind, lb), float(f))
+    if ("SS", "n=2") in found and ("AA", "n=2") in found:
+        a, b = found[("SS", "n=2")], found[("AA", "n=2")]
+        res["n2"], res["n2_split"] = 0.5 * (a + b), abs(b - a)
+    if ("AA", "torsion") in found:
+        res["torsion"] = found[("AA", "torsion")]
+    if ("SA", "n=1") in found:
+        res["n1"] = found[("SA", "n=1")]
+    res["dofs"] = max(c["dofs"] for c in res["classes"].values())
+    return res
+
+
+# ---------------------------------------------------------------------------------------------
 # Checks of the mesh (pure numpy, no ccx)
 # ---------------------------------------------------------------------------------------------
 
@@ -514,7 +618,8 @@ def write_deck(model: SolidModel, case, path, n_modes: int = 20, *, element_type
             n = (e + 1).tolist()
             out.append(f"{eid}, " + ", ".join(map(str, n[:15])) + ",")
             out.append(", ".join(map(str, n[15:])))
-    for set_name, nodes in (("CLAMP", model.clamp), ("WMID", model.wall_mid)):
+    sym = {name: nodes for name, (nodes, _) in model.symmetry.items()}
+    for set_name, nodes in (("CLAMP", model.clamp), ("WMID", model.wall_mid), *sym.items()):
         if len(nodes):
             out.append(f"*NSET, NSET={set_name}")
             out.append(_lines(np.asarray(nodes) + 1, per=16, fmt="{:d}"))
@@ -542,7 +647,9 @@ def write_deck(model: SolidModel, case, path, n_modes: int = 20, *, element_type
         orient = f", ORIENTATION=OR{name}" if name in model.orientations else ""
         out.append(f"*SOLID SECTION, ELSET={name}, MATERIAL={key}{orient}")
     if step is None:
-        out += ["*BOUNDARY", "CLAMP, 1, 3", "*STEP", "*FREQUENCY, SOLVER=SPOOLES", f"{int(n_modes)}",
+        out += ["*BOUNDARY", "CLAMP, 1, 3"]
+        out += [f"{name}, {d}, {d}" for name, (nodes, dofs) in model.symmetry.items() if len(nodes) for d in dofs]
+        out += ["*STEP", "*FREQUENCY, SOLVER=SPOOLES", f"{int(n_modes)}",
                 "*NODE PRINT, NSET=WMID", "U", "*END STEP", ""]
     else:
         out.append(step)
@@ -717,24 +824,33 @@ STUDY_LEVELS = (1.0, 1.5, 2.0)
 STUDY_THETA_TARGET = 80
 
 
+def _level_run(case, density, workdir, *, full: bool, **kw) -> dict:
+    if full:
+        return analyse(case, density, workdir, **kw)
+    kw["n_modes"] = min(kw.get("n_modes", 10), 10)
+    return analyse_quarters(case, density, workdir, **kw)
+
+
 def study(case, workdir, *, levels=STUDY_LEVELS, theta_target: int | None = STUDY_THETA_TARGET,
-          foot: bool = False, n_modes: int = 20, threads: int = 2, log=print) -> dict:
+          foot: bool = False, n_modes: int = 20, threads: int = 2, full: bool = False, log=print) -> dict:
     """The convergence study: ``levels`` at the default θ lattice (48 around), Richardson in s
     (``richardson``), and the θ correction Δθ = f(s₀, 96 around) − f(s₀, 48 around) at the
     coarsest level s₀, added to the limit: f∞ = f∞(s) + Δθ. The θ direction is smooth (the
     reentrant edges are circles), so the rest of its error is taken as |Δθ|/15 (quadratic
-    elements, O(h⁴)), and the estimate is |f_finest − f∞(s)| + |Δθ|/15."""
+    elements, O(h⁴)), and the estimate is |f_finest − f∞(s)| + |Δθ|/15. Each level runs as three
+    quarter models (``analyse_quarters``) unless ``full``."""
     workdir = Path(workdir)
     runs = []
     for s in levels:
-        r = analyse(case, Density.level(s), workdir / f"s{s:g}_c40", foot=foot, n_modes=n_modes, threads=threads)
+        r = _level_run(case, Density.level(s), workdir / f"s{s:g}_c40", full=full, foot=foot, n_modes=n_modes,
+                       threads=threads)
         r["level"] = s
         runs.append(r)
         log(_run_line(r))
     theta = None
     if theta_target:
-        theta = analyse(case, Density.level(levels[0], theta_target), workdir / f"s{levels[0]:g}_c{theta_target}",
-                        foot=foot, n_modes=n_modes, threads=threads)
+        theta = _level_run(case, Density.level(levels[0], theta_target), workdir / f"s{levels[0]:g}_c{theta_target}",
+                           full=full, foot=foot, n_modes=n_modes, threads=threads)
         theta["level"] = levels[0]
         log(_run_line(theta))
     return combine(case, runs, theta, log=log)
@@ -782,6 +898,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workdir", default="calculix_device", help="folder for decks and ccx output")
     ap.add_argument("--json", help="write the results as JSON here")
     ap.add_argument("--foot", action="store_true", help="no base: the wall clamped at its foot")
+    ap.add_argument("--full", action="store_true",
+                    help="the whole model in one run (default: three quarter models per level, by mirror class)")
     ap.add_argument("--modes", type=int, default=20)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args(argv)
@@ -807,12 +925,13 @@ def main(argv=None) -> int:
         print("case: no [base] (use --foot for the wall clamped at its foot)", file=sys.stderr)
         return 2
     if args.study:
-        summary = study(case, args.workdir, foot=args.foot, n_modes=args.modes, threads=args.threads)
+        summary = study(case, args.workdir, foot=args.foot, n_modes=args.modes, threads=args.threads, full=args.full)
     else:
         runs = []
         for s in levels:
-            r = analyse(case, Density.level(s, args.circumferential), Path(args.workdir) / f"s{s:g}_c{args.circumferential}",
-                        foot=args.foot, n_modes=args.modes, threads=args.threads)
+            r = _level_run(case, Density.level(s, args.circumferential),
+                           Path(args.workdir) / f"s{s:g}_c{args.circumferential}", full=args.full,
+                           foot=args.foot, n_modes=args.modes, threads=args.threads)
             r["level"] = s
             runs.append(r)
             print(_run_line(r), flush=True)

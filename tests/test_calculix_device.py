@@ -224,3 +224,20 @@ def test_default_device_against_the_3d_reference(gyrofem_default, key):
     from gyrofem.validation.references import CALCULIX_DEVICE, CALCULIX_DEVICE_RTOL
     ref = CALCULIX_DEVICE[key + "_hz"]
     assert gyrofem_default[key] == pytest.approx(ref, rel=CALCULIX_DEVICE_RTOL[key])
+
+
+def test_foot_row_split_is_exact(coarse):
+    """Splitting the wall's lowest row (graded toward the base) keeps the geometry (the same wall
+    volume to 1e-12), the merge (no duplicate free faces) and the junction nodes."""
+    case, m = coarse
+    split = cd.solid_model(case, cd.Density(foot_rows=3))
+    vol = cd.element_volumes(split)
+    vol0 = cd.element_volumes(m)
+    w = split.element_sets["WALL"]
+    assert len(w) == len(m.element_sets["WALL"]) + 2 * 2 * 48        # 48 foot elements × 2 layers, 3 rows each
+    assert vol[w].sum() == pytest.approx(vol0[m.element_sets["WALL"]].sum(), rel=1e-12)
+    free = split.points[cd.free_faces(split)].mean(axis=1)
+    key = np.round(free / 1e-9).astype(np.int64)
+    assert len(np.unique(key, axis=0)) == len(key)
+    z = np.unique(np.round(split.points[:, 2], 12))
+    assert np.count_nonzero((z > 0) & (z < 1.2e-3)) == 2 * 3     # 3 graded rows: 5 inner levels + the row top (1.13 mm)

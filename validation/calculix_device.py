@@ -1,7 +1,8 @@
 """Independent 3-D cross-check of a device on its base: a CalculiX (ccx) C3D20R model.
 
-    python -m gyrofem.validation.calculix_device [CASE.toml] [--levels 1,1.5,2] [--workdir DIR]
-                                                 [--json OUT] [--foot] [--modes 20]
+    python -m gyrofem.validation.calculix_device --study --json OUT        # the convergence study
+    python -m gyrofem.validation.calculix_device [CASE.toml] [--levels 1,1.5] [--circumferential 80]
+                                                 [--workdir DIR] [--json OUT] [--foot] [--full]
 
 Question: the product models the wall as a shell (MITC9) tied by a rigid three-point fibre to a
 hexahedron27 base. How far is that from 3-D elasticity of the same geometry? This module writes
@@ -27,8 +28,8 @@ shift-invert). SI units throughout (m, kg, s, Pa, Hz).
   in-plane axes and the poling sign do not matter).
 * Base disk r ≤ R_o (the wall's outer radius), z ∈ [−t_d, 0], and stem r ≤ r_s, z ∈ [−t_d − L_s,
   −t_d] (steel): meshed HERE (``base_section``), not by the product's base mesher: an O-grid
-  cross-section (a square block of (N/4)² elements on the axis, 4-fold symmetric, blended to the
-  circle r_c; rings r_c → r_s graded toward the stem radius; rings r_s → R_i graded toward both
+  cross-section (a square block of (N/4)² elements on the axis, its corners at 45°, 135°, …,
+  4-fold symmetric with mirror planes x = 0 and y = 0, blended to the circle r_c; rings r_c → r_s graded toward the stem radius; rings r_s → R_i graded toward both
   the stem radius and the wall; the wall ring R_i → R_o with the wall's own through-thickness
   layers), N elements around on the wall foot's θ lattice; z layers graded toward the stem/disk
   corner (z = −t_d), the junction (z = 0) and the clamp. Grading is a fixed map of a uniform
@@ -45,6 +46,13 @@ Shared with the product: the case reader (``fem.case``), the material constants,
 plate geometry (``meshes.resonator.build``: the wall's quad9 node points and the plates' node
 lattice). Not shared: the element formulation and the eigen solver (CalculiX's), the solid wall,
 the base mesh and the junction (conforming solid, here).
+
+Quarter models (the default): the mesh is mirror symmetric about y = 0 and x = 0 (the plates
+sit at 0°, 45°, …), so each mode is symmetric (S) or antisymmetric (A) about each plane. The
+quadrant x, y ≥ 0 with the mirror conditions (S: normal displacement zero on the plane, A: the
+in-plane ones) gives the modes of one class exactly: SS holds cos 2θ, AA sin 2θ and torsion,
+SA the rocking pair's cos θ member (``quarter``, ``analyse_quarters``); three quadrant runs cost
+about a sixth of the whole model's CPU (measured: the same frequencies to the printed 0.01 Hz).
 
 Modes are classified from the wall's mid-surface displacements (``classify``): the circumferential
 harmonic content of (u_r, u_θ, u_z) of the wall's nodes; the dominant harmonic is n; n = 0 with
@@ -99,16 +107,19 @@ class Density:
     disk_rings: int = 4
     stem_layers: int = 2
     disk_layers: int = 6
+    foot_rows: int = 1
 
     @classmethod
-    def level(cls, s: float, n_circumferential: int = 40) -> "Density":
-        """Every count of the default multiplied by ``s`` (rounded), except the wall's
-        circumferential target, given apart: the product's mesher puts 6·8 elements between the
-        flats' and plates' edges, so the reference device only takes 48 or 96 elements around
-        (targets ≤ 40 and 48–80) and the θ direction cannot follow s."""
+    def level(cls, s: float, n_circumferential: int = 40, foot_rows: float = 0.0) -> "Density":
+        """Every count of the default multiplied by ``s`` (rounded half to even), except the
+        wall's circumferential target, given apart (the product's mesher puts 6·8 elements
+        between the flats' and plates' edges, so the reference device only takes 48 or 96
+        elements around: targets ≤ 40 and 48–80; the θ direction cannot follow s), and the foot
+        row split, round(foot_rows·s) rows (0: not split)."""
         base = cls()
         counts = {f.name: max(1, int(round(getattr(base, f.name) * s))) for f in dataclasses.fields(cls)}
         counts["n_circumferential"] = int(n_circumferential)
+        counts["foot_rows"] = max(1, int(round(foot_rows * s)))
         return cls(**counts)
 
 
@@ -208,22 +219,53 @@ def _case_at(case, d: Density):
     return dataclasses.replace(case, mesh=mesh, base=base)
 
 
-def _wall_hex(shell, layers: int):
-    """(E·layers, 20, 3) coordinates of the wall's hexahedra and (E·layers*, 20) lattice tags
-    (-1 except the mid-surface level, which holds the shell node id) ."""
+def _wall_hex(shell, layers: int, foot_rows: int = 1):
+    """(E·layers, 20, 3) coordinates of the wall's hexahedra and (E·layers, 20) lattice tags
+    (-1 except the mid-surface level, which holds the shell node id, or 0 in a split foot row).
+
+    ``foot_rows`` > 1 splits the wall's lowest element row (it stands on the base: the inner
+    corner of the junction is a reentrant edge) into that many rows graded toward z = 0
+    (``graded(·, "start")``): the row is a plain cylinder (below every flat), so the new nodes are
+    its own points moved along z, exactly on the geometry."""
     zeta = -1.0 + np.arange(2 * layers + 1) / layers
     mid, half = shell.mid, 0.5 * (shell.top - shell.bottom)
     el = shell.elements
     lat = np.empty((len(el), 3, 3), dtype=np.int64)
     for k, (a, b) in enumerate(QUAD9_OFFSETS):
         lat[:, a, b] = el[:, k]
+    zmin = mid[el][..., 2].min(axis=1)
+    scale = float(np.abs(mid).max())
+    split = (np.abs(zmin) < 1e-9 * scale) if foot_rows > 1 else np.zeros(len(el), bool)
     hexes, tags = [], []
     for layer in range(layers):
-        ids = np.stack([lat[:, a, b] for a, b, c in HEX20_OFFSETS], axis=1)          # (E, 20)
+        keep = ~split
+        ids = np.stack([lat[keep][:, a, b] for a, b, c in HEX20_OFFSETS], axis=1)          # (E, 20)
         lev = 2 * layer + HEX20_OFFSETS[:, 2]
         z = zeta[lev]
         hexes.append(mid[ids] + z[None, :, None] * half[ids])
         tags.append(np.where(np.isclose(z, 0.0)[None, :], ids, -1))
+    if split.any():
+        L = lat[split]
+        Z = mid[L][..., 2]                                     # (E, 3, 3)
+        axial_a = np.abs(Z[:, 2, 0] - Z[:, 0, 0]) > np.abs(Z[:, 0, 2] - Z[:, 0, 0])
+        L = np.where(axial_a[:, None, None], L.transpose(0, 2, 1), L)     # axis 1 (b) along z
+        Z = mid[L][..., 2]
+        down = Z[:, 0, 2] < Z[:, 0, 0]
+        L = np.where(down[:, None, None], L[:, :, ::-1], L)                # b = 0 at the foot
+        Z = mid[L][..., 2]
+        xy = mid[L][..., :2]
+        if np.abs(xy - xy[:, :, :1]).max() > 1e-9 * scale or np.abs(Z[:, :, 0]).max() > 1e-9 * scale:
+            raise ValueError("calculix_device: the wall's foot row is not a plain cylinder; cannot split it")
+        z1 = Z[:, 0, 2]
+        g = graded(foot_rows, "start")
+        for layer in range(layers):
+            for row in range(foot_rows):
+                base = np.stack([L[:, a, 0] for a, b, c in HEX20_OFFSETS], axis=1)         # (E, 20) nodes at z = 0
+                zl = zeta[2 * layer + HEX20_OFFSETS[:, 2]]
+                P = mid[base] + zl[None, :, None] * half[base]
+                P[..., 2] = z1[:, None] * g[2 * row + HEX20_OFFSETS[:, 1]][None, :]
+                hexes.append(P)
+                tags.append(np.where(np.isclose(zl, 0.0)[None, :], 0, -1).repeat(len(L), axis=0))
     return np.concatenate(hexes), np.concatenate(tags)
 
 
@@ -392,7 +434,7 @@ def solid_model(case, density: Density | None = None, foot: bool = False) -> Sol
     mesh = build(c2)
     shell = mesh.shell
     blocks, names, tags = [], [], []
-    wall, wtag = _wall_hex(shell, d.wall_layers)
+    wall, wtag = _wall_hex(shell, d.wall_layers, d.foot_rows)
     blocks.append(wall); names.append(np.full(len(wall), "WALL", object)); tags.append(wtag)
     orientations, materials = {}, {"WALL": "steel"}
     for part in mesh.solids:
@@ -832,7 +874,8 @@ def _level_run(case, density, workdir, *, full: bool, **kw) -> dict:
 
 
 def study(case, workdir, *, levels=STUDY_LEVELS, theta_target: int | None = STUDY_THETA_TARGET,
-          foot: bool = False, n_modes: int = 20, threads: int = 2, full: bool = False, log=print) -> dict:
+          foot: bool = False, n_modes: int = 20, threads: int = 2, full: bool = False, foot_rows: float = 0.0,
+          log=print) -> dict:
     """The convergence study: ``levels`` at the default θ lattice (48 around), Richardson in s
     (``richardson``), and the θ correction Δθ = f(s₀, 96 around) − f(s₀, 48 around) at the
     coarsest level s₀, added to the limit: f∞ = f∞(s) + Δθ. The θ direction is smooth (the
@@ -842,14 +885,15 @@ def study(case, workdir, *, levels=STUDY_LEVELS, theta_target: int | None = STUD
     workdir = Path(workdir)
     runs = []
     for s in levels:
-        r = _level_run(case, Density.level(s), workdir / f"s{s:g}_c40", full=full, foot=foot, n_modes=n_modes,
-                       threads=threads)
+        r = _level_run(case, Density.level(s, foot_rows=foot_rows), workdir / f"s{s:g}_c40_f{foot_rows:g}",
+                       full=full, foot=foot, n_modes=n_modes, threads=threads)
         r["level"] = s
         runs.append(r)
         log(_run_line(r))
     theta = None
     if theta_target:
-        theta = _level_run(case, Density.level(levels[0], theta_target), workdir / f"s{levels[0]:g}_c{theta_target}",
+        theta = _level_run(case, Density.level(levels[0], theta_target, foot_rows),
+                           workdir / f"s{levels[0]:g}_c{theta_target}_f{foot_rows:g}",
                            full=full, foot=foot, n_modes=n_modes, threads=threads)
         theta["level"] = levels[0]
         log(_run_line(theta))
@@ -898,6 +942,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workdir", default="calculix_device", help="folder for decks and ccx output")
     ap.add_argument("--json", help="write the results as JSON here")
     ap.add_argument("--foot", action="store_true", help="no base: the wall clamped at its foot")
+    ap.add_argument("--foot-rows", type=float, default=0.0,
+                    help="split the wall's lowest element row into round(K·s) rows graded toward the base (0: no split)")
     ap.add_argument("--full", action="store_true",
                     help="the whole model in one run (default: three quarter models per level, by mirror class)")
     ap.add_argument("--modes", type=int, default=20)
@@ -925,12 +971,13 @@ def main(argv=None) -> int:
         print("case: no [base] (use --foot for the wall clamped at its foot)", file=sys.stderr)
         return 2
     if args.study:
-        summary = study(case, args.workdir, foot=args.foot, n_modes=args.modes, threads=args.threads, full=args.full)
+        summary = study(case, args.workdir, foot=args.foot, n_modes=args.modes, threads=args.threads, full=args.full,
+                        foot_rows=args.foot_rows)
     else:
         runs = []
         for s in levels:
-            r = _level_run(case, Density.level(s, args.circumferential),
-                           Path(args.workdir) / f"s{s:g}_c{args.circumferential}", full=args.full,
+            r = _level_run(case, Density.level(s, args.circumferential, args.foot_rows),
+                           Path(args.workdir) / f"s{s:g}_c{args.circumferential}_f{args.foot_rows:g}", full=args.full,
                            foot=args.foot, n_modes=args.modes, threads=args.threads)
             r["level"] = s
             runs.append(r)

@@ -530,7 +530,7 @@ def unfold(points: np.ndarray, U: np.ndarray, kind: str):
 
 
 def analyse_quarters(case, density: Density, workdir, *, foot: bool = False, n_modes: int = 10,
-                     threads: int = 2, kinds=("SS", "AA", "SA")) -> dict:
+                     threads: int = 2, kinds=("SS", "AA", "SA"), reuse: bool = False) -> dict:
     """The lowest modes of each mirror class from quarter models: n = 2 = mean of the lowest
     n = 2 of SS (cos 2θ) and AA (sin 2θ), their difference the split; torsion the lowest of AA;
     n = 1 the lowest of SA. Costs summed over the runs (peak RSS: the largest)."""
@@ -545,20 +545,22 @@ def analyse_quarters(case, density: Density, workdir, *, foot: bool = False, n_m
     found = {}
     for kind in kinds:
         q = quarter(full, kind)
-        deck = write_deck(q, case, workdir / f"{tag}_{density.n_axial}_{density.disk_layers}_{kind}.inp", n_modes)
-        cost = run_ccx(deck, threads=threads)
+        deck = workdir / f"{tag}_{density.n_axial}_{density.disk_layers}_{kind}.inp"
+        if not (reuse and deck.exists()):
+            write_deck(q, case, deck, n_modes)
+        cost = _run_or_reuse(deck, threads, reuse)
         freqs = read_frequencies(deck.with_suffix(".dat"))
         U = read_mode_displacements(deck.with_suffix(".dat"), len(q.wall_mid))
         P, V = unfold(q.points[np.sort(q.wall_mid)], U, kind)
         classes = classify(P, V)
         labels = [label(n, comp) for n, comp, _ in classes]
-        res["classes"][kind] = {"dofs": q.n_dofs - 0, "modes": [{"f_hz": float(f), "label": lb, "share": float(sh)}
+        res["classes"][kind] = {"dofs": q.n_dofs, "modes": [{"f_hz": float(f), "label": lb, "share": float(sh)}
                                                                  for f, lb, (_, _, sh) in zip(freqs, labels, classes)],
                                 "deck": str(deck), **cost}
         res["wall_s"] += cost["wall_s"]
         res["cpu_s"] += cost["cpu_s"]
         res["peak_rss_mb"] = max(res["peak_rss_mb"], cost["peak_rss_mb"])
-        res["ccx_version"] = cost["ccx_version"]
+        res["ccx_version"] = cost["ccx_version"] or res.get("ccx_version")
         for f, lb in zip(freqs, labels):
             found.setdefault((kind, lb), float(f))
     if ("SS", "n=2") in found and ("AA", "n=2") in found:
@@ -726,8 +728,23 @@ def run_ccx(deck: Path, threads: int = 2) -> dict:
     if p.returncode != 0:
         tail = deck.with_suffix(".log").read_text()[-2000:]
         raise RuntimeError(f"ccx failed (exit {p.returncode}) on {deck}:\n{tail}")
-    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "peak_rss_mb": ru.ru_maxrss / 1024.0,
+    cost = {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "peak_rss_mb": ru.ru_maxrss / 1024.0,
             "ccx": exe, "ccx_version": ccx_version(exe), "threads": threads}
+    deck.with_suffix(".cost.json").write_text(json.dumps(cost, sort_keys=True))
+    return cost
+
+
+def _run_or_reuse(deck: Path, threads: int, reuse: bool) -> dict:
+    """``run_ccx``, or with ``reuse`` the results already in the deck's folder (a .dat with the
+    eigenvalue table; its cost from the .cost.json written by the run, NaN if absent)."""
+    dat = deck.with_suffix(".dat")
+    if reuse and dat.exists() and "E I G E N V A L U E" in dat.read_text():
+        side = deck.with_suffix(".cost.json")
+        if side.exists():
+            return json.loads(side.read_text())
+        return {"wall_s": float("nan"), "cpu_s": float("nan"), "peak_rss_mb": float("nan"), "ccx": None,
+                "ccx_version": None, "threads": threads}
+    return run_ccx(deck, threads=threads)
 
 
 def read_frequencies(dat: Path) -> np.ndarray:
@@ -813,16 +830,19 @@ def summarize(freqs: np.ndarray, classes) -> dict:
     return out
 
 
-def analyse(case, density: Density, workdir, *, foot: bool = False, n_modes: int = 20, threads: int = 2) -> dict:
+def analyse(case, density: Density, workdir, *, foot: bool = False, n_modes: int = 20, threads: int = 2,
+            reuse: bool = False) -> dict:
     """Mesh, write, run ccx, read and classify one level; returns frequencies, sizes and cost."""
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     model = solid_model(case, density, foot=foot)
     tag = "foot" if foot else "device"
-    deck = write_deck(model, case, workdir / f"{tag}_{density.n_axial}_{density.disk_layers}.inp", n_modes)
+    deck = workdir / f"{tag}_{density.n_axial}_{density.disk_layers}.inp"
+    if not (reuse and deck.exists()):
+        write_deck(model, case, deck, n_modes)
     t_mesh = time.perf_counter() - t0
-    cost = run_ccx(deck, threads=threads)
+    cost = _run_or_reuse(deck, threads, reuse)
     freqs = read_frequencies(deck.with_suffix(".dat"))
     U = read_mode_displacements(deck.with_suffix(".dat"), len(model.wall_mid))
     classes = classify(model.points[np.sort(model.wall_mid)], U)
@@ -875,27 +895,29 @@ def _level_run(case, density, workdir, *, full: bool, **kw) -> dict:
 
 def study(case, workdir, *, levels=STUDY_LEVELS, theta_target: int | None = STUDY_THETA_TARGET,
           foot: bool = False, n_modes: int = 20, threads: int = 2, full: bool = False, foot_rows: float = 0.0,
-          log=print) -> dict:
+          theta_level: int = 1, reuse: bool = False, log=print) -> dict:
     """The convergence study: ``levels`` at the default θ lattice (48 around), Richardson in s
-    (``richardson``), and the θ correction Δθ = f(s₀, 96 around) − f(s₀, 48 around) at the
-    coarsest level s₀, added to the limit: f∞ = f∞(s) + Δθ. The θ direction is smooth (the
-    reentrant edges are circles), so the rest of its error is taken as |Δθ|/15 (quadratic
-    elements, O(h⁴)), and the estimate is |f_finest − f∞(s)| + |Δθ|/15. Each level runs as three
+    (``richardson``), and the θ correction Δθ = f(s₀, 96 around) − f(s₀, 48 around) at the level
+    s₀ = levels[theta_level] (1.5: at level 1 the θ doubling also refines the coarse base and
+    over-corrects, measured −2.3 Hz against −0.4 Hz on n = 2), added to the limit: f∞ = f∞(s) +
+    Δθ. The θ direction is smooth (the reentrant edges are circles), so the rest of its error is
+    taken as |Δθ|/15 (quadratic elements, O(h⁴)), and the estimate is |f_finest − f∞(s)| + |Δθ|/15. Each level runs as three
     quarter models (``analyse_quarters``) unless ``full``."""
     workdir = Path(workdir)
     runs = []
     for s in levels:
         r = _level_run(case, Density.level(s, foot_rows=foot_rows), workdir / f"s{s:g}_c40_f{foot_rows:g}",
-                       full=full, foot=foot, n_modes=n_modes, threads=threads)
+                       full=full, foot=foot, n_modes=n_modes, threads=threads, reuse=reuse)
         r["level"] = s
         runs.append(r)
         log(_run_line(r))
     theta = None
     if theta_target:
-        theta = _level_run(case, Density.level(levels[0], theta_target, foot_rows),
-                           workdir / f"s{levels[0]:g}_c{theta_target}_f{foot_rows:g}",
-                           full=full, foot=foot, n_modes=n_modes, threads=threads)
-        theta["level"] = levels[0]
+        s_theta = levels[min(theta_level, len(levels) - 1)]
+        theta = _level_run(case, Density.level(s_theta, theta_target, foot_rows),
+                           workdir / f"s{s_theta:g}_c{theta_target}_f{foot_rows:g}",
+                           full=full, foot=foot, n_modes=n_modes, threads=threads, reuse=reuse)
+        theta["level"] = s_theta
         log(_run_line(theta))
     return combine(case, runs, theta, log=log)
 
@@ -923,7 +945,8 @@ def combine(case, runs, theta=None, log=print) -> dict:
 
 
 def _run_line(r: dict) -> str:
-    return (f"s = {r['level']:g}, {r['n_theta_elements']} around: {r['dofs']} DOFs, n=1 {r.get('n1', float('nan')):.2f} Hz, "
+    size = f"{r['dofs_full']} DOFs (quarters ≤ {r['dofs']})" if "dofs_full" in r else f"{r['dofs']} DOFs"
+    return (f"s = {r['level']:g}, {r['n_theta_elements']} around: {size}, n=1 {r.get('n1', float('nan')):.2f} Hz, "
             f"n=2 {r.get('n2', float('nan')):.2f} Hz (split {r.get('n2_split') or 0:.3f}), "
             f"torsion {r.get('torsion', float('nan')):.2f} Hz; ccx {r['wall_s']:.0f} s wall, "
             f"{r['cpu_s']:.0f} s CPU, {r['peak_rss_mb']:.0f} MB")
@@ -935,8 +958,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m gyrofem.validation.calculix_device", description=__doc__.split("\n")[0])
     ap.add_argument("case", nargs="?", help="case file (default: the reference device)")
     ap.add_argument("--study", action="store_true",
-                    help="the convergence study: levels 1, 1.5, 2 (48 around) and the θ check (96 around) at level 1")
-    ap.add_argument("--levels", default="1", help="refinement levels s (comma-separated) when not --study")
+                    help="the convergence study: levels 1, 1.5, 2 (48 around) and the θ check (96 around) at level 1.5")
+    ap.add_argument("--levels", default=None,
+                    help="refinement levels s, comma-separated (default 1; with --study 1,1.5,2)")
     ap.add_argument("--circumferential", type=int, default=40,
                     help="the wall mesher's target elements around (40 → 48, 48–80 → 96 on the reference device)")
     ap.add_argument("--workdir", default="calculix_device", help="folder for decks and ccx output")
@@ -944,17 +968,34 @@ def main(argv=None) -> int:
     ap.add_argument("--foot", action="store_true", help="no base: the wall clamped at its foot")
     ap.add_argument("--foot-rows", type=float, default=0.0,
                     help="split the wall's lowest element row into round(K·s) rows graded toward the base (0: no split)")
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=COUNT",
+                    help="override one Density count after scaling (e.g. disk_layers=12), repeatable")
+    ap.add_argument("--reuse", action="store_true",
+                    help="take the results of decks already run in WORKDIR (same mesh) instead of running ccx again")
     ap.add_argument("--full", action="store_true",
                     help="the whole model in one run (default: three quarter models per level, by mirror class)")
     ap.add_argument("--modes", type=int, default=20)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args(argv)
+    if args.levels is None:
+        args.levels = ",".join(f"{x:g}" for x in STUDY_LEVELS) if args.study else "1"
     try:
         levels = [float(x) for x in args.levels.split(",")]
         if not levels or min(levels) <= 0:
             raise ValueError
     except ValueError:
         print(f"--levels: expected positive numbers separated by commas, got {args.levels!r}", file=sys.stderr)
+        return 2
+    overrides = {}
+    fields = {f.name for f in dataclasses.fields(Density)}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        if key not in fields or not value.isdigit() or int(value) < 1:
+            print(f"--set {item}: expected FIELD=COUNT with FIELD one of {', '.join(sorted(fields))}", file=sys.stderr)
+            return 2
+        overrides[key] = int(value)
+    if overrides and args.study:
+        print("--set: not with --study (the study's family is fixed)", file=sys.stderr)
         return 2
     if args.modes < 1 or args.threads < 1:
         print("--modes/--threads: expected a positive integer", file=sys.stderr)
@@ -971,14 +1012,15 @@ def main(argv=None) -> int:
         print("case: no [base] (use --foot for the wall clamped at its foot)", file=sys.stderr)
         return 2
     if args.study:
-        summary = study(case, args.workdir, foot=args.foot, n_modes=args.modes, threads=args.threads, full=args.full,
-                        foot_rows=args.foot_rows)
+        summary = study(case, args.workdir, levels=tuple(levels), foot=args.foot, n_modes=args.modes, threads=args.threads, full=args.full,
+                        foot_rows=args.foot_rows, reuse=args.reuse)
     else:
         runs = []
         for s in levels:
-            r = _level_run(case, Density.level(s, args.circumferential, args.foot_rows),
-                           Path(args.workdir) / f"s{s:g}_c{args.circumferential}_f{args.foot_rows:g}", full=args.full,
-                           foot=args.foot, n_modes=args.modes, threads=args.threads)
+            tag = "".join(f"_{k}{v}" for k, v in sorted(overrides.items()))
+            r = _level_run(case, dataclasses.replace(Density.level(s, args.circumferential, args.foot_rows), **overrides),
+                           Path(args.workdir) / f"s{s:g}_c{args.circumferential}_f{args.foot_rows:g}{tag}", full=args.full,
+                           foot=args.foot, n_modes=args.modes, threads=args.threads, reuse=args.reuse)
             r["level"] = s
             runs.append(r)
             print(_run_line(r), flush=True)

@@ -215,9 +215,10 @@ def gyrofem_default():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("key", ["n2", "n1", "torsion"])
-@pytest.mark.xfail(strict=True, reason="gyrofem's default device is stiffer than the converged 3-D model "
-                   "(n = 2 +0.4 %, n = 1 +0.8 %, torsion +0.4 %: the base corner and the rigid three-point "
-                   "shell-foot junction; the tie2 work on the base mesh and junction is to meet 0.05 % / 0.3 %)")
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="the default device is stiffer than the converged 3-D model (2026-12-20: n = 2 +0.50 %, "
+                          "n = 1 +1.07 %, torsion +0.58 %; the shell wall alone agrees to 3e-5, so it is the base "
+                          "mesh and the rigid three-point shell-foot junction, both being reworked)")
 def test_default_device_against_the_3d_reference(gyrofem_default, key):
     """gyrofem's default result against the CalculiX reference (validation/references.py,
     CALCULIX_DEVICE): n = 2 within 0.05 %, n = 1 and torsion within 0.3 % (issue tolerances)."""
@@ -241,3 +242,17 @@ def test_foot_row_split_is_exact(coarse):
     assert len(np.unique(key, axis=0)) == len(key)
     z = np.unique(np.round(split.points[:, 2], 12))
     assert np.count_nonzero((z > 0) & (z < 1.2e-3)) == 2 * 3     # 3 graded rows: 5 inner levels + the row top (1.13 mm)
+
+
+def test_bracket_and_its_slowest_order():
+    """P_MIN = 2λ, λ the smallest root of sin(λω) + λ sin ω = 0 for a free 270° wedge (Williams
+    1952); the bracket of a sequence converging at exactly that order holds the limit."""
+    from scipy.optimize import brentq
+    w = 1.5 * np.pi
+    lam = brentq(lambda x: np.sin(x * w) + x * np.sin(w), 0.3, 0.7)
+    assert cd.P_MIN == pytest.approx(2 * lam, abs=1e-3)
+    f = [50.0 + 7.0 * s ** -cd.P_MIN for s in (1.5, 2.0)]
+    b = cd.bracket([1.5, 2.0], f)
+    assert b["lower"] == pytest.approx(50.0, abs=1e-9) and b["upper"] == f[1]
+    faster = [50.0 + 7.0 * s ** -3.0 for s in (1.5, 2.0)]
+    assert cd.bracket([1.5, 2.0], faster)["lower"] < 50.0 < faster[1]

@@ -59,9 +59,12 @@ harmonic content of (u_r, u_θ, u_z) of the wall's nodes; the dominant harmonic 
 u_θ dominant is torsion. Pairs (n ≥ 1) are reported by their mean; the square centre block makes
 the base only 4-fold symmetric, so the n = 2 pair may split by a little (reported).
 
-Richardson: with refinement levels s (element counts ∝ s in every direction), f(s) = f∞ + C s^−p
-is fitted through the three finest levels (``richardson``); p is measured, not assumed (the
-reentrant corners make it lower than the smooth rate 4 of quadratic elements).
+Limit: with refinement levels s (element counts ∝ s in every direction but θ; the θ correction
+from a 96-around run at one level is added), the frequencies decrease toward the limit. The
+Richardson fit f(s) = f∞ + C s^−p through the three finest levels (``richardson``) is reported,
+but on the reference device the fitted p is not stable between level triples, so the limit is
+bracketed (``bracket``): above by the finest level, below by its extrapolation at the slowest
+possible order P_MIN = 2λ = 1.09 of the free 270° corners; the midpoint ± half the interval.
 """
 from __future__ import annotations
 
@@ -559,7 +562,7 @@ def analyse_quarters(case, density: Density, workdir, *, foot: bool = False, n_m
                                 "deck": str(deck), **cost}
         res["wall_s"] += cost["wall_s"]
         res["cpu_s"] += cost["cpu_s"]
-        res["peak_rss_mb"] = max(res["peak_rss_mb"], cost["peak_rss_mb"])
+        res["peak_rss_mb"] = float(np.nanmax([res["peak_rss_mb"], cost["peak_rss_mb"]]))
         res["ccx_version"] = cost["ccx_version"] or res.get("ccx_version")
         for f, lb in zip(freqs, labels):
             found.setdefault((kind, lb), float(f))
@@ -881,8 +884,8 @@ def richardson(levels, values) -> dict:
 
 
 #: the study's mesh family: refinement levels of every count but θ (48 elements around), and the
-#: θ check (96 around) at the coarsest level
-STUDY_LEVELS = (1.0, 1.5, 2.0)
+#: θ check (96 around) at level 1.5 (``study``'s theta_level)
+STUDY_LEVELS = (1.0, 1.5, 2.0, 2.5)
 STUDY_THETA_TARGET = 80
 
 
@@ -896,12 +899,12 @@ def _level_run(case, density, workdir, *, full: bool, **kw) -> dict:
 def study(case, workdir, *, levels=STUDY_LEVELS, theta_target: int | None = STUDY_THETA_TARGET,
           foot: bool = False, n_modes: int = 20, threads: int = 2, full: bool = False, foot_rows: float = 0.0,
           theta_level: int = 1, reuse: bool = False, log=print) -> dict:
-    """The convergence study: ``levels`` at the default θ lattice (48 around), Richardson in s
-    (``richardson``), and the θ correction Δθ = f(s₀, 96 around) − f(s₀, 48 around) at the level
+    """The convergence study: ``levels`` at the default θ lattice (48 around), the limit in s
+    (``bracket``; ``richardson`` reported too), and the θ correction Δθ = f(s₀, 96 around) − f(s₀, 48 around) at the level
     s₀ = levels[theta_level] (1.5: at level 1 the θ doubling also refines the coarse base and
     over-corrects, measured −2.3 Hz against −0.4 Hz on n = 2), added to the limit: f∞ = f∞(s) +
     Δθ. The θ direction is smooth (the reentrant edges are circles), so the rest of its error is
-    taken as |Δθ|/15 (quadratic elements, O(h⁴)), and the estimate is |f_finest − f∞(s)| + |Δθ|/15. Each level runs as three
+    taken as |Δθ|/15 (quadratic elements, O(h⁴)), and the estimate is half the bracket + |Δθ|/15. Each level runs as three
     quarter models (``analyse_quarters``) unless ``full``."""
     workdir = Path(workdir)
     runs = []
@@ -928,14 +931,20 @@ def combine(case, runs, theta=None, log=print) -> dict:
     for key in ("n1", "n2", "torsion"):
         if len(runs) < 3 or not all(key in r for r in runs):
             continue
-        rich = richardson([r["level"] for r in runs], [r[key] for r in runs])
-        res = {"richardson": rich, "f_inf": rich["f_inf"], "error": rich["error"]}
-        if theta is not None and key in theta:
-            d = theta[key] - runs[0][key]
-            res.update({"theta_correction": d, "f_inf": rich["f_inf"] + d, "error": rich["error"] + abs(d) / 15.0})
+        levels = [r["level"] for r in runs]
+        values = [r[key] for r in runs]
+        rich = richardson(levels, values)
+        br = bracket(levels, values)
+        res = {"richardson": rich, "bracket": br, "f_inf": br["f_mid"], "error": br["half_width"]}
+        same = [r for r in runs if theta is not None and r["level"] == theta["level"]]
+        d = 0.0
+        if same and key in theta:
+            d = theta[key] - same[0][key]
+            res.update({"theta_correction": d, "f_inf": br["f_mid"] + d, "error": br["half_width"] + abs(d) / 15.0})
         out[key] = res
-        log(f"{key}: limit {res['f_inf']:.2f} Hz ± {res['error']:.2f} (Richardson p = {rich['p']}, "
-            f"θ correction {res.get('theta_correction', 0.0):+.2f} Hz)")
+        log(f"{key}: limit {res['f_inf']:.2f} Hz ± {res['error']:.2f} (between {br['lower'] + d:.2f} and "
+            f"{br['upper'] + d:.2f}, θ correction {d:+.2f} Hz; Richardson of the three finest: "
+            f"{rich['f_inf'] + d:.2f}, p = {rich['p'] if rich['p'] is None else round(rich['p'], 2)})")
     from gyrofem.version import __version__
     exe = ccx_executable()
     out["provenance"] = {"code_version": __version__, "script": "python -m gyrofem.validation.calculix_device",
@@ -952,15 +961,36 @@ def _run_line(r: dict) -> str:
             f"{r['cpu_s']:.0f} s CPU, {r['peak_rss_mb']:.0f} MB")
 
 
+#: the slowest convergence order of a frequency on these meshes: the 270° reentrant edges (the
+#: wall's inner foot corner, the stem/disk corner; both faces free) have the strain singularity
+#: r^(λ−1), λ = 0.5445 (M. L. Williams, J. Appl. Mech. 19, 1952: the smallest root of
+#: sin(λω) + λ sin ω = 0, wedge angle ω = 3π/2, checked in tests/test_calculix_device.py), and a
+#: frequency's error on meshes not graded toward them falls as h^(2λ); grading only makes it faster
+P_MIN = 1.089
+
+
+def bracket(levels, values, p_min: float = P_MIN) -> dict:
+    """Bounds of the limit from the two finest levels of a sequence decreasing toward it (a
+    stiff-side discretisation): above, the finest value; below, its extrapolation at the
+    slowest order ``p_min``, f₂ − (f₁ − f₂)·s₂^−p / (s₁^−p − s₂^−p). Returns the midpoint, the
+    half width and both bounds."""
+    s1, s2 = (float(x) for x in levels[-2:])
+    f1, f2 = (float(x) for x in values[-2:])
+    low = f2 - (f1 - f2) * s2 ** -p_min / (s1 ** -p_min - s2 ** -p_min)
+    lo, hi = min(low, f2), max(low, f2)
+    return {"f_mid": 0.5 * (lo + hi), "half_width": 0.5 * (hi - lo), "lower": lo, "upper": hi, "p_min": p_min,
+            "decreasing": f2 <= f1}
+
+
 def main(argv=None) -> int:
     import argparse
     from gyrofem.fem.case import default_case, load_case
     ap = argparse.ArgumentParser(prog="python -m gyrofem.validation.calculix_device", description=__doc__.split("\n")[0])
     ap.add_argument("case", nargs="?", help="case file (default: the reference device)")
     ap.add_argument("--study", action="store_true",
-                    help="the convergence study: levels 1, 1.5, 2 (48 around) and the θ check (96 around) at level 1.5")
+                    help="the convergence study: levels 1, 1.5, 2, 2.5 (48 around) and the θ check (96 around) at level 1.5")
     ap.add_argument("--levels", default=None,
-                    help="refinement levels s, comma-separated (default 1; with --study 1,1.5,2)")
+                    help="refinement levels s, comma-separated (default 1; with --study 1,1.5,2,2.5)")
     ap.add_argument("--circumferential", type=int, default=40,
                     help="the wall mesher's target elements around (40 → 48, 48–80 → 96 on the reference device)")
     ap.add_argument("--workdir", default="calculix_device", help="folder for decks and ccx output")

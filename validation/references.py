@@ -226,6 +226,23 @@ MESH_DENSITIES = {"steel": 7850.0, "PZT-5A": 7750.0, "source": "validation/REFER
 #: error O(Δθ⁴)) 1e-5 relative at the default density.
 MESH_VOLUME_TOLERANCE = {"exact": 1e-9, "curved": 1e-5, "source": "interpolation order of quad9/hex27 geometry"}
 
+# --- 3-D CalculiX model of the reference device (validation/calculix_device.py) ---------------
+#: The default device (cases/reference_vcg.toml) as 3-D elasticity: CalculiX 2.20 C3D20R, ceramics
+#: short-circuited (stiffness c^E, no electric field), conforming junction, stem face clamped;
+#: validation/REFERENCES.md §4 (run 2026-12-20, `python -m gyrofem.validation.calculix_device
+#: --study --levels 1,1.5,2,2.5`). The lowest n = 2 and n = 1 pairs (means) and the lowest
+#: torsion mode [Hz]: the midpoint between the finest level (2.5, an upper bound: the sequence
+#: decreases) and its extrapolation at the slowest order 2λ = 1.09 of the reentrant corners (a
+#: lower bound), plus the 96-around correction measured at level 1.5; "error_hz" = half that
+#: interval + |Δθ|/15.
+CALCULIX_DEVICE = {"n2_hz": 12791.7, "n1_hz": 12464.7, "torsion_hz": 15606.2,
+                   "error_hz": {"n2": 4.7, "n1": 7.8, "torsion": 3.8},
+                   "source": "validation/REFERENCES.md §4 (CalculiX 2.20, validation/calculix_device.py)"}
+#: Accuracy asked of the product's default device against it: the n = 2 pair within 0.05 % (the
+#: gyroscope's operating mode), its neighbours n = 1 and torsion within 0.3 %. The reference's own
+#: uncertainty is 3.7e-4 (n = 2), 6.3e-4 (n = 1), 2.4e-4 (torsion) of these values.
+CALCULIX_DEVICE_RTOL = {"n2": 5e-4, "n1": 3e-3, "torsion": 3e-3}
+
 # --- Figure of merit through the FE chain (validation/merit_chain.py) -----------------------
 #: Tolerances. "figure_of_merit": |chain log-sensitivity − the dissertation's exponent| (required: 0.1), applied
 #: to the charge amplifier (exponents CONTROL_MERIT_EXPONENTS). "offset_deg_per_s": the offset in

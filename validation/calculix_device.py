@@ -29,8 +29,9 @@ shift-invert). SI units throughout (m, kg, s, Pa, Hz).
 * Base disk r ≤ R_o (the wall's outer radius), z ∈ [−t_d, 0], and stem r ≤ r_s, z ∈ [−t_d − L_s,
   −t_d] (steel): meshed HERE (``base_section``), not by the product's base mesher: an O-grid
   cross-section (a square block of (N/4)² elements on the axis, its corners at 45°, 135°, …,
-  4-fold symmetric with mirror planes x = 0 and y = 0, blended to the circle r_c; rings r_c → r_s graded toward the stem radius; rings r_s → R_i graded toward both
-  the stem radius and the wall; the wall ring R_i → R_o with the wall's own through-thickness
+  4-fold symmetric with mirror planes x = 0 and y = 0, blended to the circle r_c; rings
+  r_c → r_s graded toward the stem radius; rings r_s → R_i graded toward both the stem radius
+  and the wall; the wall ring R_i → R_o with the wall's own through-thickness
   layers), N elements around on the wall foot's θ lattice; z layers graded toward the stem/disk
   corner (z = −t_d), the junction (z = 0) and the clamp. Grading is a fixed map of a uniform
   parameter (``graded``), so the refinement levels are one self-similar mesh family.
@@ -751,19 +752,14 @@ def _run_or_reuse(deck: Path, threads: int, reuse: bool) -> dict:
 
 
 def read_frequencies(dat: Path) -> np.ndarray:
-    """Frequencies [Hz] of the eigenvalue table in a ccx .dat file."""
+    """Frequencies [Hz] of the eigenvalue table in a ccx .dat file (its rows: mode number,
+    eigenvalue, ω [rad/s], f [Hz], imaginary part; printed to 7 significant digits)."""
     text = Path(dat).read_text()
-    block = text.split("E I G E N V A L U E   O U T P U T")[1]
-    freqs = []
-    for line in block.splitlines():
-        parts = line.split()
-        if len(parts) == 5 and parts[0].isdigit():
-            freqs.append(float(parts[3]))
-        elif freqs and not line.strip():
-            if len(freqs) > 0:
-                pass
-        if "P A R T I C I P A T I O N" in line:
-            break
+    if "E I G E N V A L U E   O U T P U T" not in text:
+        raise ValueError(f"{dat}: no eigenvalue table (ccx did not finish the *FREQUENCY step)")
+    block = text.split("E I G E N V A L U E   O U T P U T")[1].split("P A R T I C I P A T I O N")[0]
+    freqs = [float(parts[3]) for parts in (line.split() for line in block.splitlines())
+             if len(parts) == 5 and parts[0].isdigit()]
     return np.array(freqs)
 
 

@@ -216,8 +216,8 @@ def gyrofem_default():
 @pytest.mark.slow
 @pytest.mark.parametrize("key", ["n2", "n1", "torsion"])
 @pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="the default device is stiffer than the converged 3-D model (2026-12-20: n = 2 +0.54 %, "
-                          "n = 1 +1.10 %, torsion +0.59 %; the shell wall alone agrees to 3e-5, so it is the base "
+                   reason="the default device is stiffer than the converged 3-D model (2026-12-20: n = 2 +0.57 %, "
+                          "n = 1 +1.09 %, torsion +0.58 %; the shell wall alone agrees to 3e-5, so it is the base "
                           "mesh and the rigid three-point shell-foot junction, both being reworked)")
 def test_default_device_against_the_3d_reference(gyrofem_default, key):
     """gyrofem's default result against the CalculiX reference (validation/references.py,

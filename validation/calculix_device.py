@@ -881,7 +881,7 @@ def richardson(levels, values) -> dict:
 
 #: the study's mesh family: refinement levels of every count but θ (48 elements around), and the
 #: θ check (96 around) at level 1.5 (``study``'s theta_level)
-STUDY_LEVELS = (1.0, 1.5, 2.0, 2.5)
+STUDY_LEVELS = (1.0, 1.5, 2.0, 2.5, 3.0)
 STUDY_THETA_TARGET = 80
 
 
@@ -984,9 +984,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m gyrofem.validation.calculix_device", description=__doc__.split("\n")[0])
     ap.add_argument("case", nargs="?", help="case file (default: the reference device)")
     ap.add_argument("--study", action="store_true",
-                    help="the convergence study: levels 1, 1.5, 2, 2.5 (48 around) and the θ check (96 around) at level 1.5")
+                    help="the convergence study: levels 1, 1.5, 2, 2.5, 3 (48 around) and the θ check (96 around) at level 1.5")
     ap.add_argument("--levels", default=None,
-                    help="refinement levels s, comma-separated (default 1; with --study 1,1.5,2,2.5)")
+                    help="refinement levels s, comma-separated (default 1; with --study 1,1.5,2,2.5,3)")
     ap.add_argument("--circumferential", type=int, default=40,
                     help="the wall mesher's target elements around (40 → 48, 48–80 → 96 on the reference device)")
     ap.add_argument("--workdir", default="calculix_device", help="folder for decks and ccx output")

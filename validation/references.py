@@ -230,17 +230,17 @@ MESH_VOLUME_TOLERANCE = {"exact": 1e-9, "curved": 1e-5, "source": "interpolation
 #: The default device (cases/reference_vcg.toml) as 3-D elasticity: CalculiX 2.20 C3D20R, ceramics
 #: short-circuited (stiffness c^E, no electric field), conforming junction, stem face clamped;
 #: validation/REFERENCES.md §4 (run 2026-12-20, `python -m gyrofem.validation.calculix_device
-#: --study --levels 1,1.5,2,2.5`). The lowest n = 2 and n = 1 pairs (means) and the lowest
-#: torsion mode [Hz]: the midpoint between the finest level (2.5, an upper bound: the sequence
+#: --study`, levels 1 … 3). The lowest n = 2 and n = 1 pairs (means) and the lowest
+#: torsion mode [Hz]: the midpoint between the finest level (3, an upper bound: the sequence
 #: decreases) and its extrapolation at the slowest order 2λ = 1.09 of the reentrant corners (a
 #: lower bound), plus the 96-around correction measured at level 1.5; "error_hz" = half that
 #: interval + |Δθ|/15.
-CALCULIX_DEVICE = {"n2_hz": 12791.7, "n1_hz": 12464.7, "torsion_hz": 15606.2,
-                   "error_hz": {"n2": 4.7, "n1": 7.8, "torsion": 3.8},
+CALCULIX_DEVICE = {"n2_hz": 12788.3, "n1_hz": 12465.9, "torsion_hz": 15607.1,
+                   "error_hz": {"n2": 5.6, "n1": 4.6, "torsion": 2.0},
                    "source": "validation/REFERENCES.md §4 (CalculiX 2.20, validation/calculix_device.py)"}
 #: Accuracy asked of the product's default device against it: the n = 2 pair within 0.05 % (the
 #: gyroscope's operating mode), its neighbours n = 1 and torsion within 0.3 %. The reference's own
-#: uncertainty is 3.7e-4 (n = 2), 6.3e-4 (n = 1), 2.4e-4 (torsion) of these values.
+#: uncertainty is 4.4e-4 (n = 2), 3.7e-4 (n = 1), 1.3e-4 (torsion) of these values.
 CALCULIX_DEVICE_RTOL = {"n2": 5e-4, "n1": 3e-3, "torsion": 3e-3}
 
 # --- Figure of merit through the FE chain (validation/merit_chain.py) -----------------------

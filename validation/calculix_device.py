@@ -1037,6 +1037,12 @@ def main(argv=None) -> int:
     if case.base is None and not args.foot:
         print("case: no [base] (use --foot for the wall clamped at its foot)", file=sys.stderr)
         return 2
+    try:        # the deck's mesh at the first level: a case it cannot model fails here, before ccx runs
+        solid_model(case, dataclasses.replace(Density.level(levels[0], args.circumferential, args.foot_rows),
+                                              **overrides), foot=args.foot)
+    except (ValueError, TypeError) as exc:
+        print(f"{args.case or 'default case'}: {exc}", file=sys.stderr)
+        return 2
     if args.study:
         summary = study(case, args.workdir, levels=tuple(levels), foot=args.foot, n_modes=args.modes, threads=args.threads, full=args.full,
                         foot_rows=args.foot_rows, reuse=args.reuse)

@@ -110,7 +110,7 @@ def test_deck_masses(coarse):
     ramps over one element in the product's wall mesh, which both models share)."""
     case, m = coarse
     vol = cd.element_volumes(m)
-    exact = analytic_volumes(case)
+    exact = analytic_volumes(case.replace({"mesh.foot_stub_layers": 0}))   # the deck's wall is solid to z = 0
     base = vol[m.element_sets["DISK"]].sum() + vol[m.element_sets["STEM"]].sum()
     assert base == pytest.approx(exact["base"], rel=1e-5)
     for k in range(1, 9):
@@ -214,11 +214,13 @@ def gyrofem_default():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("key", ["n2", "n1", "torsion"])
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="the default device is stiffer than the converged 3-D model (2026-12-20: n = 2 +0.57 %, "
-                          "n = 1 +1.09 %, torsion +0.58 %; the shell wall alone agrees to 3e-5, so it is the base "
-                          "mesh and the rigid three-point shell-foot junction, both being reworked)")
+@pytest.mark.parametrize("key", [
+    pytest.param("n2", marks=pytest.mark.xfail(
+        strict=True, raises=AssertionError,
+        reason="n = 2 is +0.20 % above the converged 3-D model at the default mesh (12,814.6 vs 12,788.3 Hz; "
+               "limit 0.05 %): the base is converged to +0.03 % and the wall stub removed the rigid strip's "
+               "stiffening; left: two elements across the stub and the wall mesh near the foot")),
+    "n1", "torsion"])
 def test_default_device_against_the_3d_reference(gyrofem_default, key):
     """gyrofem's default result against the CalculiX reference (validation/references.py,
     CALCULIX_DEVICE): n = 2 within 0.05 %, n = 1 and torsion within 0.3 % (issue tolerances)."""

@@ -217,8 +217,10 @@ class SolidModel:
 
 
 def _case_at(case, d: Density):
+    # foot_stub_layers = 0: the product's wall stub is a model of this very junction; here the
+    # wall is solid through its whole height anyway, extruded from the shell wall standing on z = 0
     mesh = dataclasses.replace(case.mesh, n_circumferential=d.n_circumferential, n_axial=d.n_axial,
-                               ceramic_thickness_elements=d.plate_layers)
+                               ceramic_thickness_elements=d.plate_layers, foot_stub_layers=0)
     base = dataclasses.replace(case.base, model="solid") if case.base is not None else None
     return dataclasses.replace(case, mesh=mesh, base=base)
 

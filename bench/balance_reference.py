@@ -41,8 +41,9 @@ PLATE = "\n[[ceramics.misplacement]]\nceramic = 3\ndtheta_deg = 1.0\ndz = 0.1e-3
 HARM4 = "\n[[imperfections.thickness_harmonics]]\norder = 4\namplitude = 0.01\nphase_deg = 10.0\n"
 CASES = {"a": MASS_15, "b": PLATE, "c": HARM4, "d": MASS_15 + PLATE + HARM4}
 QUICK = {"n_circumferential = 40": "n_circumferential = 16", "n_axial = 12": "n_axial = 4",
-         "base_radial_elements = 4": "base_radial_elements = 1", "disk_axial_elements = 6": "disk_axial_elements = 1",
-         "stem_axial_elements = 2": "stem_axial_elements = 1"}
+         "base_radial_elements = 8": "base_radial_elements = 1", "disk_axial_elements = 12": "disk_axial_elements = 1",
+         "stem_axial_elements = 4": "stem_axial_elements = 1", "stem_radial_elements = 4": "stem_radial_elements = 1",
+         "corner_radial_elements = 4": "corner_radial_elements = 0", "foot_stub_layers = 4": "foot_stub_layers = 0"}
 
 
 def _clock():

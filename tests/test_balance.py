@@ -190,12 +190,12 @@ def test_base_disk_device_balances_at_the_resolution(removal):
     1 mHz or 1000× below its split before, within three re-solves."""
     from gyrofem.studies.balance import MG, balance, verify
     text = (ROOT / "cases" / "reference_vcg.toml").read_text(encoding="utf-8")
-    for a, b in {"n_circumferential = 40": "n_circumferential = 16", "n_axial = 12": "n_axial = 4",
-                 "base_radial_elements = 4": "base_radial_elements = 1", "disk_axial_elements = 6": "disk_axial_elements = 1",
-                 "stem_axial_elements = 2": "stem_axial_elements = 1"}.items():
-        text = text.replace(a, b)
     from gyrofem.fem.case import load_case_text
-    case = load_case_text(text + MASS_15, "reference_vcg.toml+mass")
+    # the coarsest mesh by validated keys (a text replacement silently misses when the file's
+    # defaults change); no wall stub (the shell's foot on the disk), as the other coarse tests
+    case = load_case_text(text + MASS_15, "reference_vcg.toml+mass").replace(mesh={
+        "n_circumferential": 16, "n_axial": 4, "base_radial_elements": 1, "disk_axial_elements": 1,
+        "stem_axial_elements": 1, "stem_radial_elements": 1, "corner_radial_elements": 0, "foot_stub_layers": 0})
     res = balance(case, resolution=0.01 * MG, removal=removal, max_resolves=3)
     assert len(res.iterations) - 1 <= 3
     assert np.allclose(res.masses_kg / (0.01 * MG), np.round(res.masses_kg / (0.01 * MG)), atol=1e-6)

@@ -378,6 +378,12 @@ def balance(case, *, sites=None, resolution: float = 0.01 * MG, limit: float = 5
                                         f"first-order residual {reach:.3g} Hz")
         if resolution > 0:          # the lattice-limited best residual of this linearisation
             result.quantization_floor_hz = float(np.hypot(*predicted) if goal == "null" else abs(predicted[1]))
+        if np.array_equal(new, masses) and resolution > 0 and k < max_resolves:
+            # stuck on the penalised design's floor with a re-solve left: a tenth of the change
+            # penalty lets the design redistribute a few quanta (the re-solve verifies it)
+            new, predicted = design_trim(P, G, masses, resolution=resolution, lower=lower, upper=upper, goal=goal,
+                                         H=H, h0=h0, reference=reference, change_cost=0.005)
+            result.quantization_floor_hz = float(np.hypot(*predicted) if goal == "null" else abs(predicted[1]))
         if np.array_equal(new, masses):
             result.masses_kg, result.trimmed_text = masses, text
             log("balance: the best trim at this resolution is already applied (quantization floor)")

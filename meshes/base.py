@@ -238,7 +238,7 @@ def _orient(quads: np.ndarray) -> np.ndarray:
     return quads
 
 
-def _merge(points: np.ndarray, tol: float):
+def merge_coincident(points: np.ndarray, tol: float):
     """Unique ids of coincident points (within tol): (ids into the unique list, unique coordinates)."""
     import scipy.sparse as sp
     from scipy.sparse.csgraph import connected_components
@@ -264,7 +264,7 @@ def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray,
     quads, stem_quad, wall = _section(case, bottom, mid, top)
     N = len(mid) // 2
     scale = float(np.abs(wall).max())
-    ids2d, pts2d = _merge(quads.reshape(-1, 2), 1e-9 * scale)
+    ids2d, pts2d = merge_coincident(quads.reshape(-1, 2), 1e-9 * scale)
     conn2d = ids2d.reshape(-1, 9)
     nsz, ndz = case.mesh.stem_axial_elements, case.mesh.disk_axial_elements
     nst, h_stub = stub
@@ -410,7 +410,7 @@ def build_wall_stub(case: Case, shell: ShellMesh):
     wall = np.stack([shell.bottom[foot, :2], shell.mid[foot, :2], shell.top[foot, :2]])        # (3, 2N, 2)
     quads = _lattice_quads(wall[..., 0], wall[..., 1], periodic=True)
     scale = float(np.abs(wall).max())
-    ids2d, pts2d = _merge(quads.reshape(-1, 2), 1e-9 * scale)
+    ids2d, pts2d = merge_coincident(quads.reshape(-1, 2), 1e-9 * scale)
     conn2d = ids2d.reshape(-1, 9)
     z = height * _graded_levels(layers, CORNER_GRADING)
     K = z.size

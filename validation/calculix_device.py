@@ -411,21 +411,10 @@ _SWAP = [np.flatnonzero((HEX20_OFFSETS == o[[1, 0, 2]]).all(axis=1))[0] for o in
 
 
 def _merge(points: np.ndarray, tol: float):
-    """(ids into unique points, unique points) of coincident points within ``tol``, in order of
-    first occurrence (deterministic)."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-    pairs = cKDTree(points).query_pairs(tol, output_type="ndarray")
-    n = len(points)
-    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, label = connected_components(graph, directed=False)
-    first = np.full(label.max() + 1, n)
-    np.minimum.at(first, label, np.arange(n))
-    order = np.argsort(first)
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.size)
-    return rank[label], points[first[order]]
+    """Unique ids of coincident points (within tol), first occurrence first (deterministic):
+    (ids into the unique list, unique coordinates) — the mesher's own merge."""
+    from gyrofem.meshes.base import merge_coincident
+    return merge_coincident(points, tol)
 
 
 def solid_model(case, density: Density | None = None, foot: bool = False) -> SolidModel:

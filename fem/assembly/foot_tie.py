@@ -177,20 +177,8 @@ def foot_map(shell_mesh, tie, part_points: np.ndarray, rigid_ring: bool = True):
     zetas = np.array([-1.0, 0.0, 1.0])
     X = mid[:, None, :] + zetas[None, :, None] * 0.5 * h[:, None, None] * d[:, None, :]    # (K, 3, 3)
     pts = X.reshape(-1, 3)
-    scale = float(np.abs(part_points).max())
-    z_off = float(np.abs(pts[:, 2] - part_points[ring[:, 1], 2].mean()).max())
-    if z_off > 1e-9 * scale:
-        raise GyrofemInputError(f"tie '{tie.name}': the wall's foot is {z_off:.3g} m off the base's top face")
-    face, xi, eta, ang_axis = locate(pts[:, :2], faces, part_points[:, :2])
-    lc = np.stack([xi, eta], axis=1)
-    ax = ang_axis[face]
-    ang = np.abs(lc[np.arange(len(pts)), ax])
-    rad = np.abs(lc[np.arange(len(pts)), 1 - ax])
-    if ang.max() > 1 + ANGULAR_TOL:
-        raise GyrofemInputError(f"tie '{tie.name}': a foot point falls between the base's faces")
-    if rad.max() > 1 + MAX_RADIAL_EXTRAPOLATION:
-        raise GyrofemInputError(f"tie '{tie.name}': the wall's foot lies outside the base's wall ring by "
-                                f"{(rad.max() - 1):.3g} of its half-width (more than {MAX_RADIAL_EXTRAPOLATION})")
+    face, xi, eta, ang, rad = _locate_on_ring(tie, pts, faces, part_points, ring,
+                                              ("the wall's foot", "a foot point"))
     from gyrofem.fem.elements.shell_basis import shape_functions
     N, _, _ = shape_functions(xi, eta)                                  # (3K, 9)
     # P (3K points × 3 comps) = Σ_a N_a A_v[line_a, lev_a] q_line_a
@@ -221,6 +209,7 @@ def foot_map(shell_mesh, tie, part_points: np.ndarray, rigid_ring: bool = True):
         rows.append(r.ravel()); cols_out.append(cc.ravel()); vals.append(Fk.ravel())
     F = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols_out))), shape=(5 * K, nq * L))
     F.eliminate_zeros()
+    lc = np.stack([xi, eta], axis=1)
     node_hit = np.isclose(np.abs(lc), 1.0, atol=1e-9) | np.isclose(lc, 0.0, atol=1e-9)
     th_f = np.arctan2(mid[:, 1], mid[:, 0])
     gap = np.abs((np.asarray(tie.line_theta)[:, None] - th_f[None, :] + np.pi) % (2 * np.pi) - np.pi).min(axis=1)
@@ -228,6 +217,29 @@ def foot_map(shell_mesh, tie, part_points: np.ndarray, rigid_ring: bool = True):
             "stretch_misfit": misfit, "coincident": bool(node_hit.all()), "foot_nodes": int(K), "lines": int(L),
             "lines_without_foot_node": int(np.sum(gap > 1e-9))}
     return F, info
+
+
+def _locate_on_ring(tie, pts, faces, part_points, ring, names):
+    """The dependent points ``pts`` (P, 3) on the ring's top faces: (face, ξ, η, |angular
+    coordinate|, |radial coordinate|) per point, after the checks that they lie on the top face's
+    plane, between its faces and within ``MAX_RADIAL_EXTRAPOLATION`` of the ring (one-line errors
+    naming the tie; ``names`` = (what stands on the ring, one of its points))."""
+    whole, one = names
+    scale = float(np.abs(part_points).max())
+    z_off = float(np.abs(pts[:, 2] - part_points[ring[:, 1], 2].mean()).max())
+    if z_off > 1e-9 * scale:
+        raise GyrofemInputError(f"tie '{tie.name}': {whole} is {z_off:.3g} m off the base's top face")
+    face, xi, eta, ang_axis = locate(pts[:, :2], faces, part_points[:, :2])
+    lc = np.stack([xi, eta], axis=1)
+    ax = ang_axis[face]
+    ang = np.abs(lc[np.arange(len(pts)), ax])
+    rad = np.abs(lc[np.arange(len(pts)), 1 - ax])
+    if ang.max() > 1 + ANGULAR_TOL:
+        raise GyrofemInputError(f"tie '{tie.name}': {one} falls between the base's faces")
+    if rad.max() > 1 + MAX_RADIAL_EXTRAPOLATION:
+        raise GyrofemInputError(f"tie '{tie.name}': {whole} lies outside the base's wall ring by "
+                                f"{(rad.max() - 1):.3g} of its half-width (more than {MAX_RADIAL_EXTRAPOLATION})")
+    return face, xi, eta, ang, rad
 
 
 def solid_map(tie, part_points: np.ndarray, dep_points: np.ndarray):
@@ -247,20 +259,8 @@ def solid_map(tie, part_points: np.ndarray, dep_points: np.ndarray):
         raise GyrofemInputError(f"tie '{tie.name}': a face node is not on a ring line")
     face_line = np.vectorize(lambda n: line_of[int(n)][0])(faces)
     face_lev = np.vectorize(lambda n: line_of[int(n)][1])(faces)
-    scale = float(np.abs(part_points).max())
-    z_off = float(np.abs(dep_points[:, 2] - part_points[ring[:, 1], 2].mean()).max())
-    if z_off > 1e-9 * scale:
-        raise GyrofemInputError(f"tie '{tie.name}': the stub's bottom is {z_off:.3g} m off the base's top face")
-    face, xi, eta, ang_axis = locate(dep_points[:, :2], faces, part_points[:, :2])
-    lc = np.stack([xi, eta], axis=1)
-    ax = ang_axis[face]
-    ang = np.abs(lc[np.arange(len(dep_points)), ax])
-    rad = np.abs(lc[np.arange(len(dep_points)), 1 - ax])
-    if ang.max() > 1 + ANGULAR_TOL:
-        raise GyrofemInputError(f"tie '{tie.name}': a stub node falls between the base's faces")
-    if rad.max() > 1 + MAX_RADIAL_EXTRAPOLATION:
-        raise GyrofemInputError(f"tie '{tie.name}': the stub lies outside the base's wall ring by "
-                                f"{(rad.max() - 1):.3g} of its half-width (more than {MAX_RADIAL_EXTRAPOLATION})")
+    face, xi, eta, ang, rad = _locate_on_ring(tie, dep_points, faces, part_points, ring,
+                                              ("the stub", "a stub node"))
     N, _, _ = shape_functions(xi, eta)                                  # (K, 9)
     K = len(dep_points)
     col = 9 * face_line[face] + 3 * face_lev[face]                      # (K, 9)
@@ -270,6 +270,7 @@ def solid_map(tie, part_points: np.ndarray, dep_points: np.ndarray):
     F = sp.csr_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * K, 9 * L))
     F.sum_duplicates()
     F.eliminate_zeros()
+    lc = np.stack([xi, eta], axis=1)
     node_hit = np.isclose(np.abs(lc), 1.0, atol=1e-9) | np.isclose(lc, 0.0, atol=1e-9)
     th_d = np.arctan2(dep_points[:, 1], dep_points[:, 0])
     gap = np.abs((np.asarray(tie.line_theta)[:, None] - th_d[None, :] + np.pi) % (2 * np.pi) - np.pi).min(axis=1)

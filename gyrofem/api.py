@@ -22,6 +22,7 @@ The chain's stages and the objects they return:
                               gives the embedded reference device. ``Case.replace`` changes it
                               with the same validation and records the change.
 ``build(case)``               :class:`Device`: the case, its mesh and the assembled coupled model
+                              (wiring and DOF limit checked before meshing)
 ``modes(dev)``                :class:`ModalResult`: natural modes (classified by n, m), the n = 2
                               pair (frequencies, split, mode angle, Bryan factor)
 ``harmonic(dev, net)``        admittance sweep of one net with k_eff (dict; see
@@ -73,19 +74,30 @@ class Device:
         return int(self.model.ndof)
 
 
-def build(case) -> Device:
+def build(case, *, max_dofs: int | None = None, electrode_level: bool = False, analyses=()) -> Device:
     """Mesh ``case`` (a Case, or a path / None as :func:`load_case` takes) and assemble its coupled
-    electromechanical model (progress lines on stderr)."""
+    electromechanical model (progress lines on stderr).
+
+    Checked before the expensive work, each a one-line
+    :class:`~gyrofem.fem.errors.GyrofemInputError` naming the key: the electrode nets can serve
+    ``analyses`` (names as in ``[analysis] run``); the DOF count is within ``max_dofs`` (default:
+    the case's ``[analysis] max_dofs``) — estimated before meshing, counted after it, before
+    assembly. ``electrode_level``: one net per ceramic electrode instead of the case's nets."""
     from gyrofem import meshes
+    from gyrofem.fem import preflight
     from gyrofem.fem.assembly.assemble import assemble
     from gyrofem.fem.progress import stage
 
     if case is None or isinstance(case, (str, Path)):
         case = load_case(case)
+    if analyses:
+        preflight.check_wiring(case, analyses)
+    preflight.check_size(case, max_dofs)
     with stage("meshing"):
         mesh = meshes.build(case)
+    preflight.check_size(case, max_dofs, mesh)
     with stage("assembling the coupled model"):
-        model = assemble(mesh, case)
+        model = assemble(mesh, case, electrode_level=electrode_level)
     return Device(case, mesh, model)
 
 

@@ -62,9 +62,8 @@ def run_case(case_path=None, output=None, points: int = 400, *, force: bool = Fa
     import tempfile
     from pathlib import Path
 
-    from gyrofem import meshes
+    from gyrofem.api import build
     from gyrofem.fem.reduction import export
-    from gyrofem.fem.assembly.assemble import assemble
     from gyrofem.fem.solvers.harmonic import StructuralDamping, analyse_sweep, pair_band
     from gyrofem.fem.solvers.modes import mode_table
     from gyrofem.fem.outputs import write_mode_outputs
@@ -95,14 +94,11 @@ def run_case(case_path=None, output=None, points: int = 400, *, force: bool = Fa
                                       "-o/--output" if output is not None else f"{case.source}: analysis.output",
                                       force)
     preflight.check_wiring(case, wanted)
-    preflight.check_size(case, max_dofs)
+    preflight.check_size(case, max_dofs)           # before the warnings: a refused case prints only its error
     for w in warnings:
         preflight.warn(w)
-    with stage("meshing"):
-        mesh = meshes.build(case)
-    preflight.check_size(case, max_dofs, mesh)
-    with stage("assembling the coupled model"):
-        model = assemble(mesh, case)
+    dev = build(case, max_dofs=max_dofs)            # (checks again, then meshes and assembles)
+    mesh, model = dev.mesh, dev.model
     prov = provenance(case_text=case.text or None, case_path=case.source, dofs=int(model.ndof), mesh=mesh_sizes(mesh),
                       **model_provenance(model))
     summary = {"case": case.name, "dofs": int(model.ndof), "analyses": sorted(wanted), "nets": list(model.net_names)}

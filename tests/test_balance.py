@@ -29,6 +29,7 @@ def coarse(name="reference_vcg_clamped.toml", extra=""):
     from gyrofem.fem.case import load_case_text
     text = (ROOT / "cases" / name).read_text(encoding="utf-8")
     for a, b in COARSE.items():
+        assert a in text, f"the case no longer has '{a}': update COARSE"
         text = text.replace(a, b)
     return load_case_text(text + extra, f"{name}+imperfection")
 
@@ -116,6 +117,7 @@ def test_balance_cli_writes_and_verifies(tmp_path):
     from gyrofem.cli.main import main
     text = (ROOT / "cases" / "reference_vcg_clamped.toml").read_text(encoding="utf-8")
     for a, b in COARSE.items():
+        assert a in text, f"the case no longer has '{a}': update COARSE"
         text = text.replace(a, b)
     case = tmp_path / "a.toml"
     case.write_text(text + MASS_15, encoding="utf-8")

@@ -29,6 +29,7 @@ TRUTH = ("\n[materials.steel]\nyoungs_modulus = 214.2e9\n[materials.\"PZT-5A\"]\
 def _ref():
     text = (ROOT / "cases" / "reference_vcg.toml").read_text(encoding="utf-8")
     for a, b in COARSEST.items():
+        assert a in text, f"cases/reference_vcg.toml no longer has '{a}': update COARSEST"
         text = text.replace(a, b)
     return text
 

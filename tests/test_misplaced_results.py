@@ -33,7 +33,9 @@ THETA_K = 45.0
 
 
 def _curved_text():
-    txt = REFERENCE_CASE.read_text().replace('bonding = "flat"', 'bonding = "curved"')
+    txt = REFERENCE_CASE.read_text()
+    assert 'bonding = "flat"' in txt
+    txt = txt.replace('bonding = "flat"', 'bonding = "curved"')
     txt, nflat = re.subn(r"\[flats\][^\[]*", "", txt)
     assert nflat == 1
     txt = re.sub(r"n_circumferential = \d+", "n_circumferential = 32", txt)

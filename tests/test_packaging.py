@@ -87,8 +87,8 @@ def test_whole_package_imports_from_elsewhere_without_bare_names(tmp_path):
 
 
 #: The layers, bottom up: a package may import only packages of lower layers (and itself).
-LAYERS = (("gyrofem.version",), ("gyrofem.fem",), ("gyrofem.meshes",),
-          ("gyrofem.validation", "gyrofem.api", "gyrofem.run", "gyrofem.studies"), ("gyrofem.cli",), ("gyrofem.__main__",))
+LAYERS = (("gyrofem.version",), ("gyrofem.fem",), ("gyrofem.meshes",), ("gyrofem.api",),
+          ("gyrofem.validation", "gyrofem.run", "gyrofem.studies"), ("gyrofem.cli",), ("gyrofem.__main__",))
 
 
 def _package_of(module: str) -> str:
@@ -98,8 +98,8 @@ def _package_of(module: str) -> str:
 
 def test_import_graph_is_layered_without_cycles():
     """fem (elements, assembly, solvers, reduction, control) imports nothing above it; meshes
-    imports only fem's case/errors; validation, the API, the main job and the studies sit on both;
-    the command line on top. Function-level imports count too."""
+    imports only fem's case/errors; the API sits on both; validation, the main job and the studies
+    on the API; the command line on top. Function-level imports count too."""
     level = {pkg: k for k, group in enumerate(LAYERS) for pkg in group}
     bad = []
     for folder, dotted in (("gyrofem", "gyrofem"), ("fem", "gyrofem.fem"), ("meshes", "gyrofem.meshes"),

@@ -89,8 +89,7 @@ def plot(study, path: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gyrofem import meshes
-    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.api import build
     from gyrofem.fem.case import embedded_case, load_case
     from gyrofem.fem.solvers.feedback import closed_loop
     from gyrofem.fem.progress import stage
@@ -120,10 +119,7 @@ def run(args: argparse.Namespace) -> int:
                                     f"give {option} NET")
     if (args.sense or "primary_sense") == (args.drive or "primary_drive") and args.sense is not None:
         raise GyrofemInputError("--sense and --drive name the same net")
-    preflight.check_size(case)
-    with stage("meshing"):
-        mesh = meshes.build(case)
-    model = assemble(mesh, case)
+    model = build(case).model
     sense, drive = _net(model, args.sense, "primary_sense"), _net(model, args.drive, "primary_drive")
     with stage(f"closed-loop modes, {max(len(gd), len(gv))} gain setting(s)"):
         q = args.quality_factor if args.quality_factor is not None else case.damping.quality_factor

@@ -46,12 +46,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from gyrofem import meshes
-    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.api import build
     from gyrofem.fem.case import embedded_case, load_case
     from gyrofem.fem.errors import GyrofemInputError
     from gyrofem.fem.solvers.harmonic import StructuralDamping, analyse_sweep
-    from gyrofem.fem.progress import stage
     from gyrofem.fem.provenance import provenance
 
     if args.points < 3:
@@ -74,13 +72,8 @@ def run(args: argparse.Namespace) -> int:
     names = [f"ceramic_{c.index}" for c in case.ceramics] if args.electrode_level else [n.name for n in case.nets]
     if args.net is not None and args.net not in names:
         raise GyrofemInputError(f"--net: '{args.net}' is not a net of this case (nets: {', '.join(names)})")
-    preflight.check_size(case, args.max_dofs)
     t0 = time.perf_counter()
-    with stage("meshing"):
-        mesh = meshes.build(case)
-    preflight.check_size(case, args.max_dofs, mesh)
-    with stage("assembling the coupled model"):
-        model = assemble(mesh, case, electrode_level=args.electrode_level)
+    model = build(case, max_dofs=args.max_dofs, electrode_level=args.electrode_level).model
     net = args.net
     if net is None:
         net = next((n for n in model.net_names if model.net_roles.get(n) == "primary_drive"), model.net_names[0])

@@ -6,7 +6,7 @@ Examples::
     gyrofem modes cases/plain_cylinder.toml --json
     gyrofem modes cases/reference_vcg.toml --n-modes 30 --vtu modes.vtu --plot pair.png
 
-Pipeline: ``fem.case.load_case`` → ``meshes.build`` → ``fem.assembly.assemble.assemble`` (all electrode
+Pipeline: ``fem.case.load_case`` → ``gyrofem.api.build`` (preflight, ``meshes.build``, ``assemble``; all electrode
 nets short-circuited, v = 0, unless ``--electrodes open``) → shift-invert Lanczos
 (``fem.solvers.modes.solve_modes``) → classification by (n, m) → the (n, 1) pair, its split, the angle of
 the lower mode's radial antinode and the Bryan factor of the rotating quadratic eigenproblem
@@ -49,11 +49,9 @@ def run(args: argparse.Namespace) -> int:
     from gyrofem.fem.solvers.modal import modal_analysis
     import numpy as np
 
-    from gyrofem import meshes
-    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.api import build
     from gyrofem.fem.case import embedded_case, load_case
     from gyrofem.fem.solvers.modes import mode_table
-    from gyrofem.fem.progress import stage
     from gyrofem.fem.provenance import model_provenance, provenance
 
     if args.n_modes < 2:
@@ -74,11 +72,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         case = load_case(args.case)
         case_text = case.text
-    preflight.check_size(case, args.max_dofs)
-    with stage("meshing"):
-        mesh = meshes.build(case)
-    preflight.check_size(case, args.max_dofs, mesh)
-    model = assemble(mesh, case)
+    dev = build(case, max_dofs=args.max_dofs)
+    mesh, model = dev.mesh, dev.model
     modes, pair, pair_json, pair_note = modal_analysis(
         case, mesh, model, n_modes=args.n_modes, target_hz=args.target_hz, n=args.n,
         rotation_rate=args.rotation_rate, rotating_method=args.rotating_method, electrodes=args.electrodes)

@@ -41,21 +41,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def build(case_path, max_dofs=None, analyses=("reduce",)):
     """(case, mesh, model) for a case file (None: the embedded default case); the case is checked
     against ``analyses`` and the DOF limit before meshing (fem.preflight)."""
+    from gyrofem.api import build as build_device
     from gyrofem.fem.case import embedded_case, load_case
-    from gyrofem.fem.progress import stage
-    from gyrofem import meshes
-    from gyrofem.fem.assembly.assemble import assemble
 
-    from gyrofem.fem import preflight
-    case = embedded_case() if case_path is None else load_case(case_path)
-    preflight.check_wiring(case, analyses)
-    preflight.check_size(case, max_dofs)
-    with stage("meshing"):
-        mesh = meshes.build(case)
-    preflight.check_size(case, max_dofs, mesh)
-    with stage("assembling the coupled model"):
-        model = assemble(mesh, case)
-    return case, mesh, model
+    dev = build_device(embedded_case() if case_path is None else load_case(case_path), max_dofs=max_dofs,
+                       analyses=analyses)
+    return dev.case, dev.mesh, dev.model
 
 
 def reduce_case(case_path=None, sense="voltage", target_hz=None, nev=12, static_correction=True, residual_modes=16,

@@ -18,7 +18,6 @@ def write_preview(mesh, case, path) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection, PolyCollection
 
-    from gyrofem.fem.case import ceramic_footprint
     from gyrofem.meshes.layout import build_patches
 
     theta, z = _unrolled(mesh)

@@ -7,7 +7,6 @@ is 0.16 mode bandwidths, as for Loveday's dissertation's 1 Hz at Q = 2400), loop
 """
 import math
 
-import numpy as np
 import pytest
 
 from gyrofem.fem.control import fastsim, loops, steady

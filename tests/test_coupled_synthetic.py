@@ -10,7 +10,7 @@ from coupled_device import clamped_case, synthetic_device
 from gyrofem.fem.assembly.assemble import assemble, rewire
 from gyrofem.fem.assembly.electrodes import NetCondition
 from gyrofem.fem.solvers.harmonic import (StructuralDamping, analyse_sweep, coupled_modes, coupled_pair, direct_response, k_eff_from_admittance,
-                          k_eff_from_frequencies, modal_response, pair_transfer, radial_displacement, ritz_model)
+                          k_eff_from_frequencies, modal_response, pair_transfer, ritz_model)
 
 os.environ.setdefault("GYROFEM_QUIET", "1")
 SMALL = {"n_circ": 48, "n_axial": 8}   # coarse but still 8-fold symmetric

@@ -405,7 +405,6 @@ class _Basis:
 def _basis(op: _Operator, delta: np.ndarray, omega_bar: float, ell: float,
            kappa0: np.ndarray, kappaL: np.ndarray) -> _Basis:
     delta = np.atleast_1d(np.asarray(delta, float))
-    N = delta.shape[0]
     s = _roots_s(_det_poly_s(op, delta, omega_bar))
     r = np.sqrt(s.astype(complex))
     alpha = np.concatenate([r, -r], axis=1)                      # (N, 8)

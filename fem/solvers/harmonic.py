@@ -439,7 +439,6 @@ def analyse_sweep(model: FEModel, net: str, others: str = "open", frequencies_hz
         pcond = {n: ("shorted" if n == net else others) for n in model.net_names}
         pair, modes = coupled_pair(model, pcond, n_modes=max(16, n_modes), target_hz=None)
         timing["n2_pair"] = time.perf_counter() - t
-        f0 = float(np.mean(pair.frequencies_hz))
         result["n2_pair_hz"] = list(pair.frequencies_hz)
         frequencies_hz = pair_band(pair.frequencies_hz, modes.frequencies_hz, points)
     fr = np.asarray(frequencies_hz, float)

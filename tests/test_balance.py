@@ -26,12 +26,12 @@ HARM4 = "\n[[imperfections.thickness_harmonics]]\norder = 4\namplitude = 0.01\np
 
 
 def coarse(name="reference_vcg_clamped.toml", extra=""):
+    """The case file ``name`` plus ``extra``, on the coarse wall (validated Case.replace keys: a
+    case without a [mesh] section takes the defaults, which a text replacement would miss)."""
     from gyrofem.fem.case import load_case_text
     text = (ROOT / "cases" / name).read_text(encoding="utf-8")
-    for a, b in COARSE.items():
-        assert a in text, f"the case no longer has '{a}': update COARSE"
-        text = text.replace(a, b)
-    return load_case_text(text + extra, f"{name}+imperfection")
+    return load_case_text(text + extra, f"{name}+imperfection").replace(
+        {"mesh.n_circumferential": 24, "mesh.n_axial": 6})
 
 
 def test_first_order_split_sensitivity_equals_full_solves():

@@ -113,15 +113,22 @@ def _split_sobol_reference(alpha, beta, a_max, m_max, n=801):
     traceless 2×2 stiffness of the pair is a reflection R(4·angle) for both a 4th thickness
     harmonic and a lip mass, so the split is the modulus of the sum of two phasors. By symmetry
     E[f | a, φ] depends on A alone, so S1 = ST-complement pairs follow from one-dimensional
-    conditional means (midpoint quadrature over a, m and the phase difference)."""
+    conditional means.
+
+    The phase difference ψ = ψ2 − ψ1 is uniform and integrates in closed form:
+    g(A, B) = E_ψ|A + B e^{iψ}| = (2/π)(A + B) E(4AB/(A + B)²), E the complete elliptic
+    integral of the second kind with parameter m = k² (scipy.special.ellipe; A = B gives 4A/π),
+    and E_ψ|A + B e^{iψ}|² = A² + B² exactly. So E[f|a] = mean_m g, E[f|m] = mean_a g and
+    Var f = mean(A² + B²) − mean(g)², with midpoint quadrature over a and m only (n × n; the
+    earlier n × n × n quadrature over ψ as well peaked at 12 GB and agreed with this to 1e-6)."""
+    from scipy.special import ellipe
     x = (np.arange(n) + 0.5) / n
-    A = alpha * a_max * x[:, None, None]
-    B = beta * m_max * x[None, :, None]
-    dpsi = 2 * np.pi * x[None, None, :]
-    f = np.abs(A + B * np.exp(1j * dpsi))
-    var = f.var()
-    s_h4 = f.mean(axis=(1, 2)).var() / var
-    s_mass = f.mean(axis=(0, 2)).var() / var
+    A = alpha * a_max * x[:, None]
+    B = beta * m_max * x[None, :]
+    g = (2 / np.pi) * (A + B) * ellipe(4 * A * B / (A + B) ** 2)
+    var = (A ** 2 + B ** 2).mean() - g.mean() ** 2
+    s_h4 = g.mean(axis=1).var() / var
+    s_mass = g.mean(axis=0).var() / var
     return s_h4, s_mass
 
 

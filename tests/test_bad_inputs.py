@@ -441,7 +441,13 @@ def test_ctrl_c_in_a_real_run_exits_130_and_writes_nothing(tmp_path):
         if line.startswith("[gyrofem] assembling"):
             break
     proc.send_signal(signal.SIGINT)
-    rest, _ = proc.communicate(timeout=120)[1], None
+    # Python raises KeyboardInterrupt at the next bytecode: after the sparse factorization or block
+    # solve in progress returns (seconds idle, minutes on a loaded machine).
+    try:
+        rest = proc.communicate(timeout=600)[1]
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail("no exit within 600 s of SIGINT:\n" + "".join(lines) + (proc.communicate()[1] or ""))
     err = "".join(lines) + (rest or "")
     assert proc.returncode == 130, err
     final = [ln for ln in err.strip().splitlines() if ln.strip() and not ln.startswith("[gyrofem]")]

@@ -433,17 +433,18 @@ def test_ctrl_c_in_a_real_run_exits_130_and_writes_nothing(tmp_path):
     env = {**os.environ, "GYROFEM_CACHE_DIR": "off"}
     env.pop("GYROFEM_DEBUG", None)
     env.pop("GYROFEM_QUIET", None)
+    # A shell without job control starts background commands with SIGINT ignored, and Python then
+    # leaves it ignored: the child gets the default disposition, as a terminal gives it.
     proc = subprocess.Popen([sys.executable, "-m", "gyrofem.cli.main", "run", "-o", str(tmp_path / "out")], cwd=tmp_path,
-                            env=env, stderr=subprocess.PIPE, text=True)
+                            env=env, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines = []
     for line in proc.stderr:            # wait until the work has started (stage log)
         lines.append(line)
         if line.startswith("[gyrofem] assembling"):
             break
     proc.send_signal(signal.SIGINT)
-    # Python raises KeyboardInterrupt at the next bytecode: after the sparse factorization or block
-    # solve in progress returns (seconds idle, minutes on a loaded machine).
-    try:
+    try:      # KeyboardInterrupt comes at the next bytecode, after the factorization in progress
         rest = proc.communicate(timeout=600)[1]
     except subprocess.TimeoutExpired:
         proc.kill()

@@ -4,7 +4,8 @@ throughput (full path per sample, perturbation path, 1 -> 2 Dask workers). Print
 
     python bench/tolerance.py validate [--samples 50] [--mesh 24x6] [--workers 2]
     python bench/tolerance.py masses [--samples 15] [--mesh 40x6]
-    python bench/tolerance.py throughput [--full-samples 3]
+    python bench/tolerance.py throughput [--full-samples 3] [--scaling-samples 16]
+    python bench/tolerance.py scaling [--scaling-samples 16]
     python bench/tolerance.py base-steel
 
 validate: the clamped reference device (coarse mesh) with small tolerances on every plate (Δθ,
@@ -20,10 +21,14 @@ throughput: seconds per full-path sample (wall and CPU, in this process) on the 
 device on its base disk (one base superelement for every sample: the shell-foot tie keeps it
 for misplaced plates, thickness harmonics and the wall's steel scatter), and on the clamped
 reference device; perturbation-path samples per second (in this process, and through a Dask
-study); full-path Dask study of ``--scaling-samples`` (8) samples of the base-disk reference
-device with 1 and 2 workers (samples phase only): efficiency t1 / (2 t2) by wall time, and by
-the workers' CPU time (t1_cpu / t2_cpu per sample: what the second worker costs when the
-machine has no free core). The machine may be shared: wall times are what this run measured,
+study); then ``scaling``.
+
+scaling: full-path Dask studies of ``--scaling-samples`` (16) samples of the base-disk reference
+device (plates, 4th harmonic, wall E) with 1 and 2 workers: efficiency t1 / (2 t2) by wall time
+(samples phase, and whole study), and by the workers' CPU time (t1_cpu / t2_cpu per sample: what
+the second worker costs when the machine has no free core), with where the time went (cluster
+start, per-worker warm-up, client CPU, workers' busy fraction, the full path's stages, each
+worker's first-sample extra). The machine may be shared: wall times are what this run measured,
 with the load average.
 
 base-steel: why [tolerances.steel] scatters the wall only — the reference device's n = 2 pair
@@ -202,23 +207,27 @@ def throughput(args):
     def per_sample(case_text, source, label, n):
         case = load_case_text(case_text, source)
         tol = case.tolerances
-        times = []
+        times, stages = [], []
         for i in range(n):
             v = values_from_unit(tol.parameters, unit_sample(tol.seed, i, len(tol.parameters)))
             t, c = time.perf_counter(), time.process_time()
-            m = paths.full_sample(case, v)
+            st = {}
+            m = paths.full_sample(case, v, stages=st)
             times.append((time.perf_counter() - t, time.process_time() - c))
+            stages.append({k: [round(x, 3) for x in wc] for k, wc in st.items()})
         w = [a for a, _ in times]
         cp = [b for _, b in times]
         out[label] = {"samples": n, "wall_s": w, "cpu_s": cp, "median_wall_s": float(np.median(w)),
-                      "median_cpu_s": float(np.median(cp)), "last_split_hz": m["split_hz"]}
+                      "median_cpu_s": float(np.median(cp)), "last_split_hz": m["split_hz"],
+                      "stages_wall_cpu_s": stages, "load_average": os.getloadavg()}
         print(label, json.dumps(out[label]))
 
     ref = open(os.path.join(ROOT, "cases", "reference_vcg.toml")).read().split("[analysis]")[0]
     clamped = open(os.path.join(ROOT, "cases", "reference_vcg_clamped.toml")).read()
-    plates = "\n[tolerances]\nseed = 1\n[tolerances.ceramics]\ndtheta_deg = {dist = \"normal\", sigma = 0.05}\n"
-    harm = plates + "[[tolerances.thickness_harmonics]]\norder = 4\namplitude = {dist = \"uniform\", low = 1e-4, high = 4e-4}\n"
-    steel = "[tolerances.steel]\nyoungs_modulus = {dist = \"normal\", sigma = 0.01}\n"
+    # the tolerances of reference_scaling_case, cumulatively: plates; + a 4th harmonic; + wall E
+    plates = SCALING_TOLERANCES.split("[[tolerances.thickness_harmonics]]")[0]
+    harm = SCALING_TOLERANCES.split("[tolerances.steel]")[0]
+    steel = "[tolerances.steel]" + SCALING_TOLERANCES.split("[tolerances.steel]")[1]
     # warm the base superelement cache (generation pass) before timing
     t, c = time.perf_counter(), time.process_time()
     _, m0 = paths.build_model(load_case_text(ref, "reference"))
@@ -255,25 +264,74 @@ def throughput(args):
                                               "samples_per_s": 20000 / r.timings["samples_s"],
                                               "perturbation_model_s": r.timings.get("perturbation_model_s")}
         print("perturbation path, Dask study", json.dumps(out["perturbation_dask_2_workers"]))
-        scal = {}
-        spath = os.path.join(tmp, "scaling.toml")
-        open(spath, "w").write(ref + harm + steel)
-        for k in (1, 2):
-            la = os.getloadavg()
-            r = run_tolerance_study(spath, args.scaling_samples, out=os.path.join(tmp, f"s{k}"), method="full", workers=k,
-                                    sobol_samples=0, progress=False)
-            scal[k] = {"samples_s": r.timings["samples_s"], "worker_wall_s_per_sample": r.timings["worker_wall_s_per_sample"],
-                       "worker_cpu_s_per_sample": r.timings["worker_cpu_s_per_sample"], "wall_s": r.timings["wall_s"],
-                       "load_average_before": la, "load_average_after": os.getloadavg()}
-            print("scaling", k, json.dumps(scal[k]), flush=True)
-        eff = scal[1]["samples_s"] / (2 * scal[2]["samples_s"])
-        eff_cpu = scal[1]["worker_cpu_s_per_sample"] / scal[2]["worker_cpu_s_per_sample"]
-        out["scaling_full"] = {"device": "reference device on its base disk, plates + h4 + wall E", "samples": args.scaling_samples,
-                               "workers": scal, "efficiency_1_to_2_wall": eff, "efficiency_1_to_2_cpu": eff_cpu}
-        print("scaling", json.dumps(out["scaling_full"]))
+    assert ref + harm + steel == reference_scaling_case()
+    out["scaling_full"] = scaling(reference_scaling_case(), args.scaling_samples)
     os.environ.pop("GYROFEM_QUIET", None)
     out["load_average"] = os.getloadavg()
     return out
+
+
+def scaling(case_text: str, samples: int, worker_counts=(1, 2)) -> dict:
+    """Full-path Dask studies of ``samples`` samples with 1 and 2 workers, and where each one's
+    time went: cluster start (worker processes) and the workers' warm-up (imports, once per
+    worker), the samples phase, the client's CPU in it (Parquet parts, scheduler of the
+    LocalCluster), the workers' busy fraction (Σ worker wall / (workers × samples phase)), the
+    full path's stages per sample (wall and CPU) and each worker's first-sample extra CPU."""
+    from gyrofem.studies.tolerance import run_tolerance_study
+    scal = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        spath = os.path.join(tmp, "scaling.toml")
+        open(spath, "w").write(case_text)
+        for k in worker_counts:
+            la = os.getloadavg()
+            t, c = time.perf_counter(), time.process_time()
+            r = run_tolerance_study(spath, samples, out=os.path.join(tmp, f"s{k}"), method="full", workers=k,
+                                    sobol_samples=0, progress=False)
+            tm = r.timings
+            scal[k] = {"samples_s": tm["samples_s"], "wall_s": tm["wall_s"], "cpu_s_client_total": time.process_time() - c,
+                       "cluster_start_s": tm["cluster_start_s"], "worker_warmup_s": tm["worker_warmup_s"],
+                       "samples_client_cpu_s": tm["samples_client_cpu_s"],
+                       "worker_wall_s_per_sample": tm["worker_wall_s_per_sample"],
+                       "worker_cpu_s_per_sample": tm["worker_cpu_s_per_sample"],
+                       "worker_busy_fraction": tm.get("worker_busy_fraction"),
+                       "first_sample_extra_cpu_s": tm.get("first_sample_extra_cpu_s"),
+                       "stage_wall_s_per_sample": tm.get("stage_wall_s_per_sample"),
+                       "stage_cpu_s_per_sample": tm.get("stage_cpu_s_per_sample"),
+                       "workers_used": tm.get("workers_used"), "failed": r.n_failed,
+                       "load_average_before": la, "load_average_after": os.getloadavg()}
+            print("scaling", k, json.dumps(scal[k]), flush=True)
+    res = {"samples": samples, "workers": scal}
+    if 1 in scal and 2 in scal:
+        res["efficiency_1_to_2_wall_samples_phase"] = scal[1]["samples_s"] / (2 * scal[2]["samples_s"])
+        res["efficiency_1_to_2_wall_whole_study"] = scal[1]["wall_s"] / (2 * scal[2]["wall_s"])
+        res["efficiency_1_to_2_cpu"] = scal[1]["worker_cpu_s_per_sample"] / scal[2]["worker_cpu_s_per_sample"]
+        print(f"1 -> 2 workers, {samples} samples: wall efficiency {res['efficiency_1_to_2_wall_samples_phase']:.3f} "
+              f"(samples phase), {res['efficiency_1_to_2_wall_whole_study']:.3f} (whole study); worker CPU per sample "
+              f"{scal[1]['worker_cpu_s_per_sample']:.2f} -> {scal[2]['worker_cpu_s_per_sample']:.2f} s "
+              f"(CPU efficiency {res['efficiency_1_to_2_cpu']:.3f}); busy fraction "
+              f"{scal[1]['worker_busy_fraction']:.3f} / {scal[2]['worker_busy_fraction']:.3f}; load average "
+              f"{scal[1]['load_average_before'][0]:.1f} -> {scal[2]['load_average_after'][0]:.1f}", flush=True)
+    return res
+
+
+def reference_scaling_case() -> str:
+    """The base-disk reference device (default mesh) with plates misplaced, a 4th harmonic and
+    the wall's E scattered: the device of ``throughput``'s and ``scaling``'s 1 -> 2 workers."""
+    ref = open(os.path.join(ROOT, "cases", "reference_vcg.toml")).read().split("[analysis]")[0]
+    return ref + SCALING_TOLERANCES
+
+
+SCALING_TOLERANCES = """
+[tolerances]
+seed = 1
+[tolerances.ceramics]
+dtheta_deg = {dist = "normal", sigma = 0.05}
+[[tolerances.thickness_harmonics]]
+order = 4
+amplitude = {dist = "uniform", low = 1e-4, high = 4e-4}
+[tolerances.steel]
+youngs_modulus = {dist = "normal", sigma = 0.01}
+"""
 
 
 def base_steel(args):
@@ -310,13 +368,13 @@ def base_steel(args):
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=("validate", "masses", "throughput", "base-steel"))
+    ap.add_argument("what", choices=("validate", "masses", "throughput", "scaling", "base-steel"))
     ap.add_argument("--samples", type=int, default=50)
     ap.add_argument("--mesh", default="24x6")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--full-samples", type=int, default=3)
     ap.add_argument("--envelope-samples", type=int, default=16, help="devices per scale factor of the envelope")
-    ap.add_argument("--scaling-samples", type=int, default=8)
+    ap.add_argument("--scaling-samples", type=int, default=16)
     ap.add_argument("--json", default=None, help="write the figures to this file")
     args = ap.parse_args(argv)
     os.environ.setdefault("GYROFEM_QUIET", "1")
@@ -326,6 +384,8 @@ def main(argv=None) -> dict:
         if args.mesh == "24x6":
             args.mesh = "40x6"
         res = validate(args, MASSES, (2.0, 4.0))
+    elif args.what == "scaling":
+        res = scaling(reference_scaling_case(), args.scaling_samples)
     elif args.what == "base-steel":
         res = base_steel(args)
     else:

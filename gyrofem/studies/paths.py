@@ -146,14 +146,63 @@ def reduce_pair(model, case, nev: int = 8):
                     static_correction=False, residual_modes=0)
 
 
-def full_sample(case, values, added_damping: float = 1.0) -> dict:
-    """Metrics (``METRIC_COLUMNS``) of the imperfect device with parameter ``values``."""
-    from gyrofem.studies.sampling import apply
+#: the stages of a full-path sample (``full_sample(..., stages=...)``)
+FULL_STAGES = ("mesh", "assemble", "two_mode", "control")
+
+
+def full_sample(case, values, added_damping: float = 1.0, stages: dict | None = None) -> dict:
+    """Metrics (``METRIC_COLUMNS``) of the imperfect device with parameter ``values``.
+    ``stages``, if given, receives each stage's (wall, CPU) seconds of this process
+    (``FULL_STAGES``: meshing, assembly with the base superelement read, two-mode reduction,
+    control metrics)."""
+    import time
+    from gyrofem import meshes
+    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.studies.sampling import apply, tag_plate_materials
     _quiet()
+    clock = [time.perf_counter(), time.process_time()]
+
+    def lap(name):
+        now = [time.perf_counter(), time.process_time()]
+        if stages is not None:
+            stages[name] = (now[0] - clock[0], now[1] - clock[1])
+        clock[:] = now
     scattered = apply(case, values)
-    _, model = build_model(scattered)
+    mesh = tag_plate_materials(meshes.build(scattered), scattered)
+    lap("mesh")
+    model = assemble(mesh, scattered)
+    lap("assemble")
     params = reduce_pair(model, scattered).generic_gyro_parameters()
-    return control_metrics([params], added_damping)[0]
+    lap("two_mode")
+    out = control_metrics([params], added_damping)[0]
+    lap("control")
+    return out
+
+
+#: modules a sample imports lazily on its first call (measured: 1.3 s CPU of a worker's first
+#: full-path sample were imports: scipy.optimize from the flats' layout, scipy.stats/special
+#: for the distributions, the PARDISO wrapper, ...); optional ones are skipped if absent
+_WARM_MODULES = ("gyrofem.meshes", "gyrofem.fem.assembly.assemble", "gyrofem.fem.reduction.two_mode",
+                 "gyrofem.fem.control.steady", "gyrofem.fem.damping", "gyrofem.fem.solvers.factor",
+                 "gyrofem.fem.solvers.eigen", "gyrofem.studies.sampling", "scipy.optimize", "scipy.spatial",
+                 "scipy.special", "scipy.stats", "scipy.fft", "scipy.sparse.linalg", "threadpoolctl", "pypardiso")
+
+
+def warm_worker() -> float:
+    """Import what a full-path or perturbation sample needs (a worker's start-up, run once per
+    worker, in parallel, when a study's cluster starts, instead of inside its first sample).
+    Imports only: no solver state is touched. Returns the seconds it took."""
+    import importlib
+    import time
+    t0 = time.perf_counter()
+    _quiet()
+    for name in _WARM_MODULES:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            if name.startswith("gyrofem"):
+                raise
+    return time.perf_counter() - t0
 
 
 # ----------------------------------------------------------------------------- perturbation path

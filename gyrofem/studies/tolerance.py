@@ -149,14 +149,18 @@ def _schema(case, method: str):
     fields = [pa.field("sample", pa.int64()), pa.field("status", pa.string()), pa.field("error", pa.string())]
     fields += [pa.field(p.name, pa.float64()) for p in case.tolerances.parameters]
     fields += [pa.field(c, pa.float64()) for c in paths.METRIC_COLUMNS]
-    # per-sample worker wall and CPU time: in the parts only (not in the bit-identical table)
-    fields += [pa.field("_wall_s", pa.float64()), pa.field("_cpu_s", pa.float64())]
+    # per-sample worker wall and CPU time, the full path's stages, the worker process and the
+    # sample's start/end (epoch s): in the parts only (not in the bit-identical table)
+    fields += [pa.field(c, pa.float64()) for c in _TIMING_COLUMNS]
     meta = {"gyrofem.schema": SCHEMA, "gyrofem.method": method, "gyrofem.seed": str(case.tolerances.seed),
             "gyrofem.case_name": case.name, "gyrofem.case_sha256": hashlib.sha256(case.text.encode()).hexdigest(),
             "gyrofem.case_text": case.text, "gyrofem.units": _UNITS,
             **{f"gyrofem.{k}": str(v) for k, v in _code_version().items()}}
     return pa.schema(fields, metadata=meta)
 
+
+_TIMING_COLUMNS = ("_wall_s", "_cpu_s", "_pid", "_t0", "_t1") + tuple(
+    f"_{st}_{kind}_s" for st in paths.FULL_STAGES for kind in ("wall", "cpu"))
 
 _UNITS = ("SI; angles in degrees (*_deg); split/frequency Hz; zro_* deg/s; sf_* modal output per rad/s "
           "(unit electrode gains, unit amplitude); material scatter relative (property x (1 + value))")
@@ -203,13 +207,18 @@ def full_task(case, index: int, values, added_damping: float) -> dict:
     """One full-path sample (a Dask task). Never raises: a failure becomes the row's error."""
     row = {"sample": int(index), "status": "ok", "error": ""}
     row.update({p.name: float(v) for p, v in zip(case.tolerances.parameters, values)})
+    row["_pid"], row["_t0"] = float(os.getpid()), time.time()
     t0, c0 = time.perf_counter(), time.process_time()
+    stages: dict = {}
     try:
-        metrics = paths.full_sample(case, values, added_damping)
+        metrics = paths.full_sample(case, values, added_damping, stages=stages)
         row.update(metrics)      # a control scheme that failed leaves its message in "error"
     except Exception as exc:  # noqa: BLE001 - a failing sample is recorded, never fatal
         row.update(status="failed", error=paths._message(exc))
     row["_wall_s"], row["_cpu_s"] = time.perf_counter() - t0, time.process_time() - c0
+    row["_t1"] = time.time()
+    for st, (w, c) in stages.items():
+        row[f"_{st}_wall_s"], row[f"_{st}_cpu_s"] = w, c
     return row
 
 
@@ -230,6 +239,7 @@ def perturbation_task(sens, case, indices, values, added_damping: float) -> list
     dt, dc = time.perf_counter() - t0, time.process_time() - c0
     for r in rows:
         r["_wall_s"], r["_cpu_s"] = dt / len(rows), dc / len(rows)
+        r["_pid"] = float(os.getpid())
     return rows
 
 
@@ -270,12 +280,22 @@ class Progress:
 
 
 # ----------------------------------------------------------------------------- the cluster
+#: Dask settings of the in-process LocalCluster (its scheduler runs in this process, its workers
+#: share the machine's cores with it). Measured on an idle 2-worker LocalCluster (30 s, CPU of a
+#: core; a machine shared by others): the defaults cost 3–5 % in this process and 7–9 % in the
+#: workers and nannies, ~10–14 % of one core taken from two workers on two cores; the worker's
+#: statistical profiler (a stack sample every 10 ms) is half of the workers' part, the 20 ms
+#: event-loop tick most of this process's. With these settings: 2 % + 2 %.
+LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "100ms"}
+
+
 class _Cluster:
     """Context manager: a Dask client on a LocalCluster (started here) or on ``scheduler``."""
 
     def __init__(self, workers: int | None, scheduler: str | None):
         self.workers, self.scheduler = workers, scheduler
         self.cluster = self.client = None
+        self.warmup, self.warmup_s = None, 0.0
 
     def __enter__(self):
         import logging
@@ -286,11 +306,21 @@ class _Cluster:
             except (OSError, TimeoutError) as exc:
                 raise GyrofemInputError(f"--scheduler {self.scheduler}: cannot connect ({exc})".splitlines()[0]) from None
         else:
+            import dask
             n = self.workers or 1
-            self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                                        silence_logs=logging.CRITICAL, env={"GYROFEM_QUIET": "1", "OMP_NUM_THREADS": "1",
-                                                                         "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
-            self.client = Client(self.cluster)
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                            silence_logs=logging.CRITICAL,
+                                            env={"GYROFEM_QUIET": "1", "OMP_NUM_THREADS": "1",
+                                                 "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
+                self.client = Client(self.cluster)
+        # each worker's imports once, in parallel, before the first task (not inside its first sample)
+        t0 = time.perf_counter()
+        try:
+            self.warmup = self.client.run(paths.warm_worker)
+        except Exception:  # noqa: BLE001 - a worker that cannot import gyrofem fails its samples, recorded there
+            self.warmup = None
+        self.warmup_s = time.perf_counter() - t0
         return self.client
 
     def n_workers(self) -> int:
@@ -372,10 +402,12 @@ def run_tolerance_study(case, samples: int, *, out, method: str = "full", worker
     # the perturbation model also gives the yield curve and the Sobol indices of a full study
     need_sens = method == "perturbation" or sobol_samples > 0
     try:
-        with _Cluster(workers, scheduler) as client:
+        cluster = _Cluster(workers, scheduler)
+        with cluster as client:
             cl_info = {"workers": len(client.scheduler_info(n_workers=-1)["workers"]),
                        "scheduler": scheduler or "LocalCluster"}
             timings["cluster_start_s"] = time.perf_counter() - t_start
+            timings["worker_warmup_s"] = cluster.warmup_s
             if need_sens:
                 t0 = time.perf_counter()
                 try:
@@ -385,16 +417,20 @@ def run_tolerance_study(case, samples: int, *, out, method: str = "full", worker
                         raise
                     notes.append(f"no perturbation model ({exc}): no yield curve, no Sobol indices")
                 timings["perturbation_model_s"] = time.perf_counter() - t0
-            t0 = time.perf_counter()
+            t0, c0, epoch0 = time.perf_counter(), time.process_time(), time.time()
             bar = Progress(len(todo) + 0, 0, progress)
             if todo:
                 _run_samples(client, case, method, todo, sens, spec.added_damping, out, schema, bar)
             timings["samples_s"] = time.perf_counter() - t0
+            # this process (client and, for a LocalCluster, the scheduler) during the samples phase
+            timings["samples_client_cpu_s"] = time.process_time() - c0
     except KeyboardInterrupt:
         raise
     finally:
         restore()
     n_done_now = len(_done_indices(out))
+    if todo:
+        timings.update(_phase_timing(out, epoch0, cl_info["workers"], timings["samples_s"]))
     table = _final_table(out, case, method, schema, int(samples))
     files = [out / "samples.parquet", out / "samples.csv"]
     ok = table[table["status"] == "ok"]
@@ -465,6 +501,35 @@ def _run_samples(client, case, method, todo, sens, added_damping, out, schema, b
         fut.release()
 
 
+def _phase_timing(out: Path, since: float, workers: int, samples_s: float) -> dict:
+    """Where a samples phase went, from this run's parts (rows started at or after ``since``):
+    per-sample means of each full-path stage's worker wall and CPU seconds; each worker's first
+    sample's extra CPU over the median of its others (its start-up left in the first task);
+    the workers' busy fraction Σ worker wall / (workers × samples phase), whose complement is
+    time no worker spent on a sample (scheduling, result round trips, the last samples' tail)."""
+    t = _read_parts(out)
+    if t is None or "_t0" not in t.column_names:
+        return {}
+    df = t.select([c for c in _TIMING_COLUMNS if c in t.column_names]).to_pandas()
+    df = df[df["_t0"] >= since]
+    if not len(df):
+        return {}
+    res = {"stage_wall_s_per_sample": {}, "stage_cpu_s_per_sample": {}}
+    for st in paths.FULL_STAGES:
+        for kind in ("wall", "cpu"):
+            col = df[f"_{st}_{kind}_s"]
+            if col.notna().any():
+                res[f"stage_{kind}_s_per_sample"][st] = float(col.mean())
+    extra = []
+    for _, g in df.sort_values("_t0").groupby("_pid"):
+        if len(g) > 1:
+            extra.append(float(g["_cpu_s"].iloc[0] - g["_cpu_s"].iloc[1:].median()))
+    res["first_sample_extra_cpu_s"] = float(np.mean(extra)) if extra else math.nan
+    res["workers_used"] = int(df["_pid"].nunique())
+    res["worker_busy_fraction"] = float(df["_wall_s"].sum() / (max(workers, 1) * samples_s)) if samples_s > 0 else math.nan
+    return res
+
+
 def _final_table(out: Path, case, method, schema, samples: int):
     """The sorted sample table (rows 0..samples-1 found), written as Parquet and CSV."""
     import pyarrow.compute as pc
@@ -481,7 +546,7 @@ def _final_table(out: Path, case, method, schema, samples: int):
     t = t.filter(pa.array(keep))
     timing = {"worker_wall_s_per_sample": float(np.nanmean(t.column("_wall_s").to_numpy())) if len(t) else math.nan,
               "worker_cpu_s_per_sample": float(np.nanmean(t.column("_cpu_s").to_numpy())) if len(t) else math.nan}
-    t = t.drop_columns(["_wall_s", "_cpu_s"])
+    t = t.drop_columns([c for c in t.column_names if c.startswith("_")])
     schema = pa.schema([f for f in schema if not f.name.startswith("_")], metadata=schema.metadata)
     df = t.to_pandas()
     df.attrs.update(timing)

@@ -286,7 +286,13 @@ class Progress:
 #: workers and nannies, ~10–14 % of one core taken from two workers on two cores; the worker's
 #: statistical profiler (a stack sample every 10 ms) is half of the workers' part, the 20 ms
 #: event-loop tick most of this process's. With these settings: 2 % + 2 %.
-LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "100ms"}
+#: And glibc's malloc keeps its own trim threshold: the nanny's default MALLOC_TRIM_THRESHOLD_ =
+#: 65536 (set before the worker spawns, to return memory to the OS eagerly) makes every sample
+#: fault its pages in again: 4 full-path samples of cases/tolerance_study.toml in one process took
+#: 0.81 M minor page faults and 3.6–7.3 s system CPU with it, 0.04 M and 1.3–1.6 s without (user
+#: CPU 6.1–6.5 s either way). A worker then keeps its peak heap (≈ 0.6 GB here) between samples.
+LOCAL_CLUSTER_CONFIG = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "100ms",
+                        "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 
 
 class _Cluster:

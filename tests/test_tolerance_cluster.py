@@ -5,7 +5,6 @@ finite-difference model builds run on the cluster's workers too) and 2 full-path
 sample tables are byte-identical to those of a local run."""
 import json
 import os
-import shutil
 import subprocess
 import sys
 import time
@@ -19,7 +18,14 @@ ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 DASK = BIN / "dask"
 
-pytestmark = pytest.mark.skipif(not DASK.exists(), reason="the dask command is not installed")
+
+def _dask(command: str) -> list[str]:
+    """``dask scheduler`` / ``dask worker``: the console script beside this Python when pip put it
+    there, else the same command by its module (a venv that takes dask from the system's
+    site-packages has no script of its own): never a skip of the cluster test."""
+    if DASK.exists():
+        return [str(DASK), command]
+    return [sys.executable, "-m", f"distributed.cli.dask_{command}"]
 
 
 def _gyrofem(*args, timeout=600):
@@ -40,7 +46,7 @@ def cluster(tmp_path_factory):
     def start(args, name):
         log = open(tmp / f"{name}.log", "w")
         logs.append(log)
-        procs.append(subprocess.Popen([str(DASK)] + args, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT))
+        procs.append(subprocess.Popen(_dask(args[0]) + args[1:], stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT))
 
     try:
         start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",

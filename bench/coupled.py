@@ -3,6 +3,8 @@
     python bench/coupled.py [CASE.toml ...] [--out DIR] [--points 400] [--repeat 1] [--check 0]
     python bench/coupled.py --base-convergence      # n = 2 pair vs base mesh density
     python bench/coupled.py --imperfection-sequence # ten imperfect walls on one base design
+    python bench/coupled.py --solid-comparison a_mass_1mg_10deg,c_ovality_5um,d_misplaced_plate
+                                                    # imperfect devices: superelement vs the full solid base
 
 For each case (default: cases/reference_vcg.toml and cases/reference_vcg_clamped.toml) prints
 DOFs (wall / ceramics / base+stem), timings (wall and CPU) of the coupled solve and of the
@@ -450,6 +452,72 @@ def imperfection_sequence(path, runs: int = 10, n_modes: int = 16, repeat: int =
     return rec
 
 
+#: the must-show imperfections compared against the full solid base (case-file keys, Case.replace):
+#: (a) 1 mg at the lip at 10°, (b) a 1 % 4th thickness harmonic at 10°, (c) 5 µm ovality,
+#: (d) ceramic 2 misplaced by 1° and 0.1 mm
+SOLID_COMPARISON = {
+    "a_mass_1mg_10deg": {"imperfections.point_masses": [{"mass": 1e-6, "theta_deg": 10.0, "location": "lip"}]},
+    "b_harmonic4_1pc_10deg": {"imperfections.thickness_harmonics": [{"order": 4, "amplitude": 0.01,
+                                                                     "phase_deg": 10.0}]},
+    "c_ovality_5um": {"imperfections.ovality": {"amplitude": 5e-6}},
+    "d_misplaced_plate": {"ceramics.misplacement": [{"ceramic": 2, "dtheta_deg": 1.0, "dz": 1e-4}]},
+}
+
+
+def solid_comparison(path, names=("a_mass_1mg_10deg", "c_ovality_5um", "d_misplaced_plate"),
+                     n_modes: int = 16) -> list[dict]:
+    """The imperfect devices of ``SOLID_COMPARISON`` (``names``) at the case's mesh, with the base
+    as the cached superelement tied to the wall (the product's path) and as the full solid base
+    meshed on the wall's own foot (``[base] model = "solid"``, conforming, 221k DOFs and ≈ 7.7 GB
+    at the default mesh: run alone). Per device: the pair, split, mode angle and Bryan factor of
+    both (fem.solvers.modal.modal_analysis), the relative differences against the must-show
+    limits (pair 1e-4, split 1 %, angle 0.1°, Bryan 1e-4), DOFs, wall and CPU s, peak RSS of the
+    process so far. Uses GYROFEM_CACHE_DIR as set (warm: no generation pass)."""
+    import gc
+
+    from gyrofem import meshes
+    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.fem.case import load_case
+    from gyrofem.fem.solvers.modal import modal_analysis
+    case0 = load_case(path)
+    rows = []
+    for name in names:
+        row = {"name": name, "changes": SOLID_COMPARISON[name]}
+        for model in ("superelement", "solid"):
+            c = case0.replace({**SOLID_COMPARISON[name], "base.model": model})
+            t = _clock()
+            mesh = meshes.build(c)
+            m = assemble(mesh, c)
+            pj = modal_analysis(c, mesh, m, n_modes=n_modes)[2]
+            w, cpu = _clock()
+            row[model] = {"dofs": int(m.ndof), "frequencies_hz": list(pj["frequencies_hz"]),
+                          "split_hz": pj["frequency_split_hz"], "mode_angle_deg": pj["mode_angle_deg"],
+                          "bryan_factor": pj["bryan_factor"], "wall_s": w - t[0], "cpu_s": cpu - t[1],
+                          "peak_rss_gb": _peak_rss_gb()}
+            del mesh, m
+            gc.collect()
+        a, b = row["superelement"], row["solid"]
+        da = abs(a["mode_angle_deg"] - b["mode_angle_deg"]) % 90.0
+        row["differences"] = {
+            "pair_rel": float(np.max(np.abs(np.array(a["frequencies_hz"]) / np.array(b["frequencies_hz"]) - 1))),
+            "split_rel": float(a["split_hz"] / b["split_hz"] - 1) if b["split_hz"] else None,
+            "angle_deg": float(min(da, 90.0 - da)),
+            "bryan_rel": float(a["bryan_factor"] / b["bryan_factor"] - 1)}
+        d = row["differences"]
+        row["met"] = {"pair": d["pair_rel"] <= 1e-4, "split": d["split_rel"] is not None and abs(d["split_rel"]) <= 1e-2,
+                      "angle": d["angle_deg"] <= 0.1, "bryan": abs(d["bryan_rel"]) <= 1e-4}
+        rows.append(row)
+        print(f"  {name}: superelement {a['dofs']} DOFs {a['frequencies_hz'][0]:.3f}/{a['frequencies_hz'][1]:.3f} Hz "
+              f"split {a['split_hz']:.4f} Hz angle {a['mode_angle_deg']:.3f} deg Bryan {a['bryan_factor']:.6f} "
+              f"({a['wall_s']:.0f} s wall, {a['cpu_s']:.0f} s CPU); solid {b['dofs']} DOFs "
+              f"{b['frequencies_hz'][0]:.3f}/{b['frequencies_hz'][1]:.3f} Hz split {b['split_hz']:.4f} Hz angle "
+              f"{b['mode_angle_deg']:.3f} deg Bryan {b['bryan_factor']:.6f} ({b['wall_s']:.0f} s wall, "
+              f"{b['cpu_s']:.0f} s CPU, peak {b['peak_rss_gb']:.2f} GB); pair {d['pair_rel']:.1e}, split "
+              f"{d['split_rel']:+.2%}, angle {d['angle_deg']:.3f} deg, Bryan {d['bryan_rel']:+.1e}; met: "
+              + ", ".join(k for k, v in row["met"].items() if v), flush=True)
+    return rows
+
+
 def summary_lines(rec: dict) -> list[str]:
     """Human-readable lines of the performance figures."""
     c, s, r = rec["coupled"], rec["shell_only"], rec["coupled_over_shell"]
@@ -500,9 +568,23 @@ def main(argv=None):
     ap.add_argument("--imperfection-sequence", action="store_true",
                     help="only: ten imperfect walls (point masses, thickness harmonics) on one base design of the "
                          "first case: generation passes, cache files, warm coupled solve vs the perfect device's")
+    ap.add_argument("--solid-comparison", default=None, metavar="NAMES",
+                    help="only: imperfect devices of the first case, superelement vs the full solid base (must-show "
+                         "tolerances); comma-separated names of SOLID_COMPARISON or 'all' (" + ", ".join(SOLID_COMPARISON) + ")")
     a = ap.parse_args(argv)
+    if a.solid_comparison is not None:
+        names = list(SOLID_COMPARISON) if a.solid_comparison == "all" else a.solid_comparison.split(",")
+        bad = [n for n in names if n not in SOLID_COMPARISON]
+        if bad:
+            print(f"--solid-comparison: unknown {', '.join(bad)} (one of {', '.join(SOLID_COMPARISON)}, or all)",
+                  file=sys.stderr)
+            raise SystemExit(2)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    if a.solid_comparison is not None:
+        rows = solid_comparison(a.cases[0], names, n_modes=a.modes)
+        (out / "solid_comparison.json").write_text(json.dumps(rows, indent=1, default=float))
+        return rows
     if a.imperfection_sequence:
         rec = imperfection_sequence(a.cases[0], n_modes=a.modes, repeat=max(2, a.repeat))
         (out / "imperfection_sequence.json").write_text(json.dumps(rec, indent=1, default=float))

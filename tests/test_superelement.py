@@ -13,6 +13,7 @@ Coarse device (wall 24 × 6, base 2 × 2) for CI time; the default mesh: bench/c
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 
 import numpy as np
@@ -381,6 +382,20 @@ def test_thickness_harmonic_on_one_base_design(coarse):
     assert a["mode_angle_deg"] == pytest.approx(b["mode_angle_deg"], abs=0.1)
 
 
+def _on_base_of(nom, mesh, src):
+    """mesh's wall and stub on a base of the nominal case ``nom`` meshed on src's stub bottom
+    (an imperfect foot), tied as the conforming reference ties it."""
+    from gyrofem.meshes import base as bm
+    stub = next(p for p in src.solids if p.name == "foot_stub")
+    bot = stub.points[np.asarray(src.foot_ties[0].dependent_nodes).reshape(-1, 3)]
+    part, ring, faces, _ = bm._base_part(nom, bot[:, 0, :2], bot[:, 1, :2], bot[:, 2, :2])
+    tie = dataclasses.replace(mesh.foot_ties[0], ring_nodes=ring, faces=faces,
+                              line_theta=np.arctan2(bot[:, 1, 1], bot[:, 1, 0]),
+                              line_thickness=np.linalg.norm(bot[:, 2] - bot[:, 0], axis=1))
+    return dataclasses.replace(mesh, solids=tuple(p for p in mesh.solids if p.name != "base") + (part,),
+                               foot_ties=(tie,))
+
+
 def test_thickness_harmonic_gap_is_the_reference_bases_own_harmonic(coarse):
     """Why the 1 % order-4 thickness harmonic's split differs from the conforming solid base
     (the xfail above): that reference's base is meshed on the harmonic wall's foot, so its rim and
@@ -404,16 +419,7 @@ def test_thickness_harmonic_gap_is_the_reference_bases_own_harmonic(coarse):
     solid = lambda c: dataclasses.replace(c, base=dataclasses.replace(c.base, model="solid"))   # noqa: E731
     m_h, m_n = meshes.build(harm), meshes.build(nom)            # superelement meshes: the wall's own stub
 
-    def on_base_of(mesh, src):
-        """mesh's wall and stub on a base meshed on src's stub bottom (the harmonic foot)."""
-        stub = next(p for p in src.solids if p.name == "foot_stub")
-        bot = stub.points[np.asarray(src.foot_ties[0].dependent_nodes).reshape(-1, 3)]
-        part, ring, faces, _ = bm._base_part(nom, bot[:, 0, :2], bot[:, 1, :2], bot[:, 2, :2])
-        tie = dataclasses.replace(mesh.foot_ties[0], ring_nodes=ring, faces=faces,
-                                  line_theta=np.arctan2(bot[:, 1, 1], bot[:, 1, 0]),
-                                  line_thickness=np.linalg.norm(bot[:, 2] - bot[:, 0], axis=1))
-        return dataclasses.replace(mesh, solids=tuple(p for p in mesh.solids if p.name != "base") + (part,),
-                                   foot_ties=(tie,))
+    on_base_of = functools.partial(_on_base_of, nom)
     split = {}
     for name, mesh, case in (("X", on_base_of(m_h, m_h), harm), ("Y", m_h, harm), ("Z", on_base_of(m_n, m_h), nom)):
         c = solid(case)
@@ -422,3 +428,35 @@ def test_thickness_harmonic_gap_is_the_reference_bases_own_harmonic(coarse):
     X, Y, Z = split["X"], split["Y"], split["Z"]
     assert abs(Z) > 0.05 * abs(X)                               # the reference base's own share is not small
     assert abs(X - (Y + Z)) < 0.01 * abs(X)
+
+
+def test_ovality_split_is_the_reference_bases_own_as_much_as_the_walls(coarse):
+    """Why the 5 µm ovality's split is not compared within 1 % (must-show (c); at the default
+    mesh our model splits by 0.0805 Hz, the conforming solid base by 0.0241 Hz: 6e-6 and 2e-6 of
+    f, bench/coupled.py --solid-comparison c_ovality_5um): a cos 2θ
+    ovality splits the n = 2 pair only at second order (every first-order term ∫ cos 2θ φ_i φ_j dθ,
+    φ = cos 2θ, sin 2θ, vanishes), so the splits of two such perturbations do not add,
+    and the conforming reference's base, meshed on the oval foot, is oval too. On solid bases:
+    X = oval wall on the oval base (the reference), Y = oval wall on the nominal base (our model,
+    uncondensed), Z = nominal wall on the oval base. Measured here (coarse) 0.023 / 0.059 / 0.038 Hz: the
+    reference base's own ovality (Z) splits the pair more than the whole reference (X), so the
+    two models are different devices at this level, and the nominal device is degenerate."""
+    from gyrofem import meshes
+    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.fem.case import Imperfections, Ovality
+    from gyrofem.fem.solvers.modal import modal_analysis
+    nom = coarse["case"]
+    ov = dataclasses.replace(nom, imperfections=Imperfections(ovality=Ovality(5e-6, 0.0)))
+    solid = lambda c: dataclasses.replace(c, base=dataclasses.replace(c.base, model="solid"))   # noqa: E731
+    m_o, m_n = meshes.build(ov), meshes.build(nom)
+    split = {}
+    for name, mesh, case in (("X", _on_base_of(nom, m_o, m_o), ov), ("Y", m_o, ov), ("Z", _on_base_of(nom, m_n, m_o), nom),
+                             ("N", m_n, nom)):
+        c = solid(case)
+        r = modal_analysis(c, mesh, assemble(mesh, c), n_modes=16)[2]
+        split[name] = r["frequency_split_hz"]
+        f = r["frequencies_hz"][0]
+    assert split["N"] < 1e-9 * f                                 # the nominal device: degenerate
+    assert max(split.values()) < 1e-5 * f                        # all at the discretisation's level
+    assert split["Z"] > split["X"] and split["Y"] > split["X"]   # neither part alone is the reference
+    assert abs(split["X"] - (split["Y"] + split["Z"])) > 0.5 * split["X"]   # second order: no superposition

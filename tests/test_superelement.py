@@ -432,7 +432,7 @@ def test_thickness_harmonic_gap_is_the_reference_bases_own_harmonic(coarse):
 
 def test_ovality_split_is_the_reference_bases_own_as_much_as_the_walls(coarse):
     """Why the 5 µm ovality's split is not compared within 1 % (must-show (c); at the default
-    mesh our model splits by 0.0805 Hz, the conforming solid base by 0.0241 Hz: 6e-6 and 2e-6 of
+    mesh our model splits by 0.0805 Hz, the conforming solid base by 0.0240 Hz: 6e-6 and 2e-6 of
     f, bench/coupled.py --solid-comparison c_ovality_5um): a cos 2θ
     ovality splits the n = 2 pair only at second order (every first-order term ∫ cos 2θ φ_i φ_j dθ,
     φ = cos 2θ, sin 2θ, vanishes), so the splits of two such perturbations do not add,

@@ -497,6 +497,7 @@ def solid_comparison(path, names=("a_mass_1mg_10deg", "c_ovality_5um", "d_mispla
             del mesh, m
             gc.collect()
         a, b = row["superelement"], row["solid"]
+        # n = 2: a mode at φ and at φ + 90° is the same shape (cos 2(θ − φ) changes sign only)
         da = abs(a["mode_angle_deg"] - b["mode_angle_deg"]) % 90.0
         row["differences"] = {
             "pair_rel": float(np.max(np.abs(np.array(a["frequencies_hz"]) / np.array(b["frequencies_hz"]) - 1))),

@@ -43,6 +43,7 @@ assembled matrices (‖QK − KQ‖ on random vectors); a part without it is red
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import os
@@ -317,6 +318,34 @@ def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
 
 
 # --------------------------------------------------------------------------- Craig–Bampton
+class _Clock:
+    """Per-stage wall and CPU seconds (user + system of the process) summed into ``timings``
+    (``{stage: [wall_s, cpu_s]}``; None: not recorded). ``with clock(name):`` or start/stop."""
+
+    def __init__(self, timings):
+        self.timings, self._open = timings, None
+
+    def start(self, name):
+        self.stop()
+        self._open = (name, time.perf_counter(), time.process_time())
+
+    def stop(self):
+        if self._open is not None and self.timings is not None:
+            name, t, c = self._open
+            acc = self.timings.setdefault(name, [0.0, 0.0])
+            acc[0] += time.perf_counter() - t
+            acc[1] += time.process_time() - c
+        self._open = None
+
+    @contextlib.contextmanager
+    def __call__(self, name):
+        self.start(name)
+        try:
+            yield
+        finally:
+            self.stop()
+
+
 def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float):
     """All eigenpairs of K_ii φ = λ M_ii φ with f < cutoff (mass-normalised): the Sturm-checked
     band solve of :mod:`fem.solvers.eigen` (seeded random start, count from the inertia of
@@ -327,27 +356,57 @@ def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float):
     return res.eigenvalues, res.shapes
 
 
+def _partition(A, i, b):
+    """(A_ii CSR, A_ib CSC, A_bb dense, A_bi CSR) of a sparse A for sorted index sets i and b
+    (rows and columns outside both dropped) in one pass over A's entries: the same matrices as
+    the fancy-indexed A[i][:, i] … (values and sorted column order), without the four row and
+    column selections of an (n × n) matrix each."""
+    A = sp.csr_matrix(A)
+    if not A.has_canonical_format:
+        A = A.copy()
+        A.sum_duplicates()
+    n = A.shape[0]
+    part = np.full(n, -1, np.int8)
+    where = np.zeros(n, np.int64)
+    part[i], where[i] = 0, np.arange(len(i))
+    part[b], where[b] = 1, np.arange(len(b))
+    rows = np.repeat(np.arange(n), np.diff(A.indptr))
+    pr, pc = part[rows], part[A.indices]
+    sizes = (len(i), len(b))
+
+    def take(r, c):
+        m = (pr == r) & (pc == c)
+        return sp.csr_matrix((A.data[m], (where[rows[m]], where[A.indices[m]])), shape=(sizes[r], sizes[c]))
+
+    return take(0, 0), take(0, 1).tocsc(), take(1, 1).toarray(), take(1, 0)
+
+
 def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
     """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ
     (``keep``: a list that receives (Ψ, Φ))."""
-    from gyrofem.fem.solvers.factor import SparseFactor
-    K = sp.csr_matrix(K); M = sp.csr_matrix(M); G = sp.csr_matrix(G)
+    from gyrofem.fem.solvers.eigen import shifted
+    from gyrofem.fem.solvers.factor import LDLFactor
+    clock = _Clock(timings)
+    clock.start("block_extraction")
     # the couplings to the interface stay sparse (a few entries per interface DOF): products with
     # them cost nnz · n_b, not n_i · n_b² as dense ones did
-    Kii, Kib, Kbb = K[i][:, i].tocsr(), K[i][:, b].tocsc(), K[b][:, b].toarray()
-    Mii, Mib, Mbb = M[i][:, i].tocsr(), M[i][:, b].tocsc(), M[b][:, b].toarray()
-    Gii, Gib, Gbb = G[i][:, i].tocsr(), G[i][:, b].tocsc(), G[b][:, b].toarray()
-    Gbi = G[b][:, i].tocsr()                             # (n_b, n_i)
-    t0 = time.perf_counter()
-    factor = SparseFactor(Kii)
-    t1 = time.perf_counter()
-    Psi = -factor.solve(Kib.toarray())                   # (n_i, n_b): one block solve
-    t2 = time.perf_counter()
-    lam, Phi = _fixed_interface_modes(Kii, Mii, factor, cutoff_hz)
-    t3 = time.perf_counter()
-    if timings is not None:
-        for key, dt in (("factor", t1 - t0), ("constraint_modes", t2 - t1), ("fixed_interface_modes", t3 - t2)):
-            timings[key] = timings.get(key, 0.0) + dt
+    Kii, Kib, Kbb, _ = _partition(K, i, b)
+    Mii, Mib, Mbb, _ = _partition(M, i, b)
+    Gii, Gib, Gbb, Gbi = _partition(G, i, b)
+    # K_ii stored on the union pattern of K_ii and M_ii (values exact: K_ii − 0·M_ii): the Sturm
+    # count at the cutoff (K_ii − λ_c M_ii, same pattern) is then a second numerical
+    # factorization on this one's ordering and symbolic analysis (LDLFactor.sibling) instead of
+    # a factorization from scratch — on the cos/sin blocks K_ii lacks entries M_ii has, and it
+    # was one. K_ii is symmetric (a stiffness), so LDLᵀ without SparseFactor's symmetry test.
+    Kii = shifted(Kii, Mii, 0.0)
+    clock.stop()
+    with clock("factor"):
+        factor = LDLFactor(Kii)
+    with clock("constraint_modes"):
+        Psi = -factor.solve(Kib.toarray())               # (n_i, n_b): one block solve
+    with clock("fixed_interface_modes"):
+        lam, Phi = _fixed_interface_modes(Kii, Mii, factor, cutoff_hz)
+    clock.start("projection_onto_modes")
     nb = len(b)
     S = Kbb + np.asarray(Kib.T @ Psi)
     MiiPsi = Mii @ Psi
@@ -370,6 +429,7 @@ def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
     Mh[nb:, nb:] = np.eye(nq)
     Gh[:nb, :nb] = Ghat_bb; Gh[nb:, :nb] = Ghat_qb; Gh[:nb, nb:] = Ghat_bq; Gh[nb:, nb:] = Ghat_qq
     Gh = 0.5 * (Gh - Gh.T)
+    clock.stop()
     if keep is not None:
         keep.append((Psi, Phi))
     return Kh, Mh, Gh, lam
@@ -406,7 +466,10 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
               *, mats=None, symmetry: bool = True, log=None) -> Superelement:
     """The generation pass itself (:func:`generate`)."""
     from gyrofem.fem.elements.solid import assemble_solid
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
+    timings: dict = {}                 # {stage: [wall s, CPU s]}, summed over the harmonic blocks
+    block_timings: dict = {}           # {k: {stage: [wall s, CPU s]}} of the Craig–Bampton steps
+    clock = _Clock(timings)
     points = np.asarray(points, float)
     elements = np.asarray(elements, np.int64)
     iface = np.asarray(interface_nodes, np.int64)
@@ -414,7 +477,9 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
     if np.intersect1d(iface, fixed).size:
         raise GyrofemInputError("superelement: a node is both on the interface and clamped")
     if mats is None:
-        mats = assemble_solid(points, elements, material, None)
+        with clock("element_assembly"):
+            mats = assemble_solid(points, elements, material, None)
+    clock.start("symmetry")
     K, M, G = mats.K.tocsr(), mats.M.tocsr(), mats.G.tocsr()
     n_nodes = len(points)
     dof = lambda nodes: (3 * nodes[:, None] + np.arange(3)).ravel()  # noqa: E731
@@ -432,14 +497,15 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
         on_fixed = np.zeros(n_nodes, bool); on_fixed[fixed] = True
         if not (np.array_equal(on_iface[P], on_iface) and np.array_equal(on_fixed[P], on_fixed)):
             N, P = 1, None
+    clock.stop()
     if N == 1:
         Kh, Mh, Gh, lam = craig_bampton_dense(K, M, G, b_phys, dof(fixed), cutoff_hz)
         harm = np.zeros(lam.size, np.int64)
         se = Superelement(iface, Kh, Mh, Gh, np.sqrt(np.maximum(lam, 0)) / (2 * math.pi), harm,
                           float(cutoff_hz), 1, {"generation_s": time.perf_counter() - t0, "blocks": 1})
         return se
+    clock.start("cyclic_basis")
     on_axis = np.hypot(points[:, 0], points[:, 1]) <= _axis_tol(points)
-    timings = {"assembly_and_symmetry": time.perf_counter() - t0}
     basis = cyclic_basis(n_nodes, P, N, on_axis)
     V = basis.V
     col_iface = np.isin(basis.node, iface)
@@ -450,18 +516,26 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
     Ks, Ms, Gs = [], [], []
     Wcols, lams, harms, rec = [], [], [], []
     blocks = np.unique(basis.block)
-    tp = time.perf_counter()
-    projected = [harmonic_blocks(A, basis, [int(k) for k in blocks]) for A in (K, M, G)]
-    timings["projection"] = time.perf_counter() - tp
+    with clock("harmonic_projection"):
+        projected = [harmonic_blocks(A, basis, [int(k) for k in blocks]) for A in (K, M, G)]
     for k in blocks:
+        clock.start("block_extraction")
         in_k = np.flatnonzero(basis.block == k)
         loc = np.flatnonzero(~col_fixed[in_k])
         cols = in_k[loc]
-        Kk, Mk, Gk = (pr[int(k)][loc][:, loc].tocsr() for pr in projected)
         is_b = col_iface[cols]
         b_loc, i_loc = np.flatnonzero(is_b), np.flatnonzero(~is_b)
         kept = []
-        Kh, Mh, Gh, lam = _cb_block(Kk, Mk, Gk, i_loc, b_loc, cutoff_hz, timings, keep=kept)
+        clock.stop()
+        per_block = {}
+        # the clamped columns dropped by the interior/interface selection itself (indices in block k)
+        Kh, Mh, Gh, lam = _cb_block(*(pr[int(k)] for pr in projected), loc[i_loc], loc[b_loc], cutoff_hz,
+                                    per_block, keep=kept)
+        for key, (w, c) in per_block.items():
+            acc = timings.setdefault(key, [0.0, 0.0])
+            acc[0] += w; acc[1] += c
+        block_timings[int(k)] = dict(per_block, interior_dofs=int(i_loc.size), interface_dofs=int(b_loc.size))
+        clock.start("reassembly")
         Ks.append(Kh); Ms.append(Mh); Gs.append(Gh)
         Wcols.append(Vb[:, cols[b_loc]].toarray())          # (nb, nb_k): u_B = W u_k,b
         rec.append((cols[i_loc].astype(np.int32), Wcols[-1].astype(np.float32),
@@ -470,6 +544,7 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
         if log is not None:
             log(f"harmonic block k = {int(k)}: {i_loc.size} interior + {b_loc.size} interface DOFs, "
                 f"{lam.size} fixed-interface mode(s) below {cutoff_hz:g} Hz")
+    clock.start("reassembly")
     nq = sum(l.size for l in lams)
     Kt = np.zeros((nb + nq, nb + nq)); Mt = np.zeros_like(Kt); Gt = np.zeros_like(Kt)
     q0 = nb
@@ -484,9 +559,12 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
             At[q0:q0 + nq_k, q0:q0 + nq_k] += A[m:, m:]
         q0 += nq_k
     lam = np.concatenate(lams)
+    clock.stop()
     return Superelement(iface, 0.5 * (Kt + Kt.T), 0.5 * (Mt + Mt.T), 0.5 * (Gt - Gt.T),
                         np.sqrt(np.maximum(lam, 0)) / (2 * math.pi), np.concatenate(harms), float(cutoff_hz), N,
-                        {"generation_s": time.perf_counter() - t0, "blocks": int(blocks.size), "timings_s": timings},
+                        {"generation_s": time.perf_counter() - t0, "generation_cpu_s": time.process_time() - c0,
+                         "blocks": int(blocks.size), "timings_s": timings,
+                         "block_timings_s": block_timings},
                         tuple(rec))
 
 

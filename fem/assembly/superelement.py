@@ -57,7 +57,7 @@ import scipy.sparse as sp
 from gyrofem.fem.errors import GyrofemInputError
 
 #: format of the cached generation-pass files (bump when the content or its meaning changes)
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 
 
 @dataclass(frozen=True)
@@ -349,7 +349,10 @@ class _Clock:
 def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float):
     """All eigenpairs of K_ii φ = λ M_ii φ with f < cutoff (mass-normalised): the Sturm-checked
     band solve of :mod:`fem.solvers.eigen` (seeded random start, count from the inertia of
-    K_ii − λ_cut M_ii), shift-invert at σ = 0 reusing ``factor`` (the LDLᵀ of K_ii)."""
+    K_ii − λ_cut M_ii), shift-invert at σ = 0 reusing ``factor`` (the LDLᵀ of K_ii). A block
+    Lanczos (8 or 4 vectors a step, full reorthogonalisation) was measured on the k = 1 block
+    (49,744 DOFs) and not kept: it needed 144 / 88 vectors where ARPACK needs 38, and a solve
+    with 8 right-hand sides costs ≈ 2.3 single ones, so it was slower (3.8 vs 2.0 s CPU)."""
     from gyrofem.fem.solvers.eigen import Below, ShiftInvert, eigensolve
     op = ShiftInvert(K_ii, M_ii, 0.0, factor=factor)
     res = eigensolve(K_ii, M_ii, Below(cutoff_hz), operator=op)

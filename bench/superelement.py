@@ -7,8 +7,7 @@
 The pass runs as ``fem.assembly.superelement.generate`` does on a cache miss (element assembly
 included; the mesh is built first and timed apart), in this process, nothing read from or
 written to the user's cache (the cache write is timed into a temporary folder). Per stage: wall
-seconds, CPU seconds (user + system of the process) and, for the process as a whole, user and
-system seconds apart with the peak resident memory.
+seconds, user and system CPU seconds of the process, and the peak resident memory.
 
 Why user and system apart: on the shared VM these benches run on, first-touch page faults of
 fresh memory cost 0.4–7 s of *system* time per GB (measured: touching 2 GB took 0.9–13.6 s of
@@ -90,7 +89,7 @@ def main(argv=None) -> int:
     rec.update(solid_dofs=3 * len(base.points), interface_dofs=se.n_interface_dofs, modes=se.n_modes,
                symmetry_order=se.symmetry_order, cutoff_hz=cutoff, cache_file_mb=size / 2**20,
                content_sha256=h.hexdigest(), stages=stages,
-               inner_stages_wall_cpu_s=se.meta.get("timings_s"), blocks=se.meta.get("block_timings_s"),
+               inner_stages_wall_cpu_user_s=se.meta.get("timings_s"), blocks=se.meta.get("block_timings_s"),
                generation_cpu_s=se.meta.get("generation_cpu_s"))
     if args.floor:
         rec["floor"] = _floor(base, mat, iface, clamp)
@@ -147,12 +146,12 @@ def _print(rec):
     print(f"{'stage':34s} {'wall s':>8s} {'user s':>8s} {'sys s':>8s}")
     for name, t in rec["stages"].items():
         print(f"{name:34s} {t['wall_s']:8.2f} {t['user_s']:8.2f} {t['sys_s']:8.2f}")
-    print(f"{'  inside the pass':34s} {'wall s':>8s} {'CPU s':>8s}")
-    for name, (w, c) in (rec["inner_stages_wall_cpu_s"] or {}).items():
-        print(f"  {name:32s} {w:8.2f} {c:8.2f}")
+    print(f"{'  inside the pass':34s} {'wall s':>8s} {'user s':>8s} {'sys s':>8s}")
+    for name, (w, c, u) in (rec["inner_stages_wall_cpu_user_s"] or {}).items():
+        print(f"  {name:32s} {w:8.2f} {u:8.2f} {c - u:8.2f}")
     for k, b in (rec["blocks"] or {}).items():
-        parts = ", ".join(f"{n} {v[1]:.2f}" for n, v in b.items() if isinstance(v, list))
-        print(f"  k = {k}: {b['interior_dofs']} interior + {b['interface_dofs']} interface DOFs; CPU s: {parts}")
+        parts = ", ".join(f"{n} {v[2]:.2f}" for n, v in b.items() if isinstance(v, list))
+        print(f"  k = {k}: {b['interior_dofs']} interior + {b['interface_dofs']} interface DOFs; user s: {parts}")
     for k, f in (rec.get("floor") or {}).items():
         print(f"  floor k = {k}: n = {f['n']}, L {f['factor_entries'] / 1e6:.1f} M entries ({f['factor_mb']:.0f} MB): "
               f"one LDLT {f['full']['user_s']:.2f} user / {f['full']['sys_s']:.2f} sys s, numeric only "

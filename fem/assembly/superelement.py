@@ -318,23 +318,35 @@ def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
 
 
 # --------------------------------------------------------------------------- Craig–Bampton
+def _user_s() -> float:
+    """User CPU seconds of the process (NaN where the resource module is missing)."""
+    try:
+        import resource
+    except ImportError:                                    # pragma: no cover - not POSIX
+        return math.nan
+    return resource.getrusage(resource.RUSAGE_SELF).ru_utime
+
+
 class _Clock:
-    """Per-stage wall and CPU seconds (user + system of the process) summed into ``timings``
-    (``{stage: [wall_s, cpu_s]}``; None: not recorded). ``with clock(name):`` or start/stop."""
+    """Per-stage wall, CPU (user + system) and user seconds of the process summed into
+    ``timings`` (``{stage: [wall_s, cpu_s, user_s]}``; None: not recorded). ``with clock(name):``
+    or start/stop. User and system apart because on a loaded virtual machine first-touch page
+    faults of fresh memory cost seconds of system time per GB (bench/superelement.py)."""
 
     def __init__(self, timings):
         self.timings, self._open = timings, None
 
     def start(self, name):
         self.stop()
-        self._open = (name, time.perf_counter(), time.process_time())
+        self._open = (name, time.perf_counter(), time.process_time(), _user_s())
 
     def stop(self):
         if self._open is not None and self.timings is not None:
-            name, t, c = self._open
-            acc = self.timings.setdefault(name, [0.0, 0.0])
+            name, t, c, u = self._open
+            acc = self.timings.setdefault(name, [0.0, 0.0, 0.0])
             acc[0] += time.perf_counter() - t
             acc[1] += time.process_time() - c
+            acc[2] += _user_s() - u
         self._open = None
 
     @contextlib.contextmanager
@@ -470,8 +482,8 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
     """The generation pass itself (:func:`generate`)."""
     from gyrofem.fem.elements.solid import assemble_solid
     t0, c0 = time.perf_counter(), time.process_time()
-    timings: dict = {}                 # {stage: [wall s, CPU s]}, summed over the harmonic blocks
-    block_timings: dict = {}           # {k: {stage: [wall s, CPU s]}} of the Craig–Bampton steps
+    timings: dict = {}                 # {stage: [wall, CPU, user s]}, summed over the harmonic blocks
+    block_timings: dict = {}           # {k: {stage: [wall, CPU, user s]}} of the Craig–Bampton steps
     clock = _Clock(timings)
     points = np.asarray(points, float)
     elements = np.asarray(elements, np.int64)
@@ -534,9 +546,10 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
         # the clamped columns dropped by the interior/interface selection itself (indices in block k)
         Kh, Mh, Gh, lam = _cb_block(*(pr[int(k)] for pr in projected), loc[i_loc], loc[b_loc], cutoff_hz,
                                     per_block, keep=kept)
-        for key, (w, c) in per_block.items():
-            acc = timings.setdefault(key, [0.0, 0.0])
-            acc[0] += w; acc[1] += c
+        for key, vals in per_block.items():
+            acc = timings.setdefault(key, [0.0, 0.0, 0.0])
+            for j, v in enumerate(vals):
+                acc[j] += v
         block_timings[int(k)] = dict(per_block, interior_dofs=int(i_loc.size), interface_dofs=int(b_loc.size))
         clock.start("reassembly")
         Ks.append(Kh); Ms.append(Mh); Gs.append(Gh)

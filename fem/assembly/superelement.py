@@ -372,10 +372,11 @@ def _fixed_interface_modes(K_ii, M_ii, factor, cutoff_hz: float):
 
 
 def _partition(A, i, b):
-    """(A_ii CSR, A_ib CSC, A_bb dense, A_bi CSR) of a sparse A for sorted index sets i and b
-    (rows and columns outside both dropped) in one pass over A's entries: the same matrices as
-    the fancy-indexed A[i][:, i] … (values and sorted column order), without the four row and
-    column selections of an (n × n) matrix each."""
+    """(A_ii CSR, A_ib CSC, A_bb dense, A_bi CSR) of a sparse A for disjoint index sets i and b
+    (rows and columns outside both dropped; each set's order kept) in one pass over A's entries:
+    the same matrices as the fancy-indexed A[i][:, i], A[i][:, b], A[b][:, b], A[b][:, i] (for
+    sorted sets also the same sorted column order), without their row and column selections of
+    the whole matrix."""
     A = sp.csr_matrix(A)
     if not A.has_canonical_format:
         A = A.copy()

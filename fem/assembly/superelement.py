@@ -473,9 +473,49 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
     count, and the cached content is the same bit for bit on any machine setting (measured on
     the coarse base: a different SHA-256 of K̂, M̂, Ĝ with 1 and 2 threads before, the same now)."""
     from gyrofem.fem.elements.shell import single_thread_blas
-    with single_thread_blas():
+    with single_thread_blas(), _reuse_freed_memory():
         return _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz, mats=mats,
                          symmetry=symmetry, log=log)
+
+
+#: glibc's mallopt parameters and their defaults (malloc(3)): M_TRIM_THRESHOLD, M_MMAP_MAX
+_M_TRIM_THRESHOLD, _M_MMAP_MAX = -1, -4
+_GLIBC_DEFAULTS = {_M_TRIM_THRESHOLD: 128 * 1024, _M_MMAP_MAX: 65536}
+
+
+@contextlib.contextmanager
+def _reuse_freed_memory():
+    """Inside the block, glibc's malloc serves large arrays from its heap and keeps what is freed
+    there (M_MMAP_MAX = 0, M_TRIM_THRESHOLD = 2 GiB), then restores its defaults and returns the
+    free memory to the system (malloc_trim(0)).
+
+    Why: by default every array above the mmap threshold (≤ 32 MB) is a fresh mapping, freed on
+    release, and the next one faults its pages in again. The pass allocates and frees many
+    GB-sized arrays (element matrices, COO/CSR copies, dense constraint modes); on the shared
+    virtual machine of bench/superelement.py a first-touch fault costs seconds of system time per
+    GB, and near idle the pass took 107 s wall for 43 s user + 43 s system; with freed memory
+    reused, 65 s wall, 42 s user + 21 s system, peak RSS 3.34 instead of 3.60 GB, the cached
+    content identical bit for bit (the allocator does not change any arithmetic). A no-op where
+    the C library is not glibc, or when the user set MALLOC_MMAP_MAX_ / MALLOC_TRIM_THRESHOLD_
+    (their choice is kept)."""
+    libc = None
+    if not any(v in os.environ for v in ("MALLOC_MMAP_MAX_", "MALLOC_TRIM_THRESHOLD_")):
+        try:
+            import ctypes
+            libc = ctypes.CDLL("libc.so.6")
+            libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
+            libc.malloc_trim.argtypes = [ctypes.c_size_t]
+            if not (libc.mallopt(_M_MMAP_MAX, 0) and libc.mallopt(_M_TRIM_THRESHOLD, 2**31 - 1)):
+                libc = None
+        except (OSError, AttributeError):                  # not glibc
+            libc = None
+    try:
+        yield
+    finally:
+        if libc is not None:
+            for param, value in _GLIBC_DEFAULTS.items():
+                libc.mallopt(param, value)
+            libc.malloc_trim(0)
 
 
 def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz: float,

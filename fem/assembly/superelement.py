@@ -493,11 +493,13 @@ def _reuse_freed_memory():
     release, and the next one faults its pages in again. The pass allocates and frees many
     GB-sized arrays (element matrices, COO/CSR copies, dense constraint modes); on the shared
     virtual machine of bench/superelement.py a first-touch fault costs seconds of system time per
-    GB, and near idle the pass took 107 s wall for 43 s user + 43 s system; with freed memory
-    reused, 65 s wall, 42 s user + 21 s system, peak RSS 3.34 instead of 3.60 GB, the cached
-    content identical bit for bit (the allocator does not change any arithmetic). A no-op where
+    GB: near idle the default base's pass took 107 s wall for 43 s user + 43 s system; with freed
+    memory reused, 81 s wall for 47 s user + 31 s system (all but the heap's first growth in the
+    element assembly gone), peak RSS 3.43 instead of 3.60 GB, the cached content identical bit for
+    bit (the allocator does not change any arithmetic). A no-op where
     the C library is not glibc, or when the user set MALLOC_MMAP_MAX_ / MALLOC_TRIM_THRESHOLD_
-    (their choice is kept)."""
+    (their choice is kept). After the block glibc's sliding mmap threshold stays at its fixed
+    default (any mallopt call ends that adaptation for the process)."""
     libc = None
     if not any(v in os.environ for v in ("MALLOC_MMAP_MAX_", "MALLOC_TRIM_THRESHOLD_")):
         try:
@@ -505,8 +507,8 @@ def _reuse_freed_memory():
             libc = ctypes.CDLL("libc.so.6")
             libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
             libc.malloc_trim.argtypes = [ctypes.c_size_t]
-            if not (libc.mallopt(_M_MMAP_MAX, 0) and libc.mallopt(_M_TRIM_THRESHOLD, 2**31 - 1)):
-                libc = None
+            libc.mallopt(_M_MMAP_MAX, 0)
+            libc.mallopt(_M_TRIM_THRESHOLD, 2**31 - 1)
         except (OSError, AttributeError):                  # not glibc
             libc = None
     try:

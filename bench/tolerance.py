@@ -195,9 +195,7 @@ def validate(args, text, scales):
 
 
 def throughput(args):
-    import dataclasses
-
-    from gyrofem.fem.case import load_case, load_case_text
+    from gyrofem.fem.case import load_case_text
     from gyrofem.studies import paths
     from gyrofem.studies.sampling import unit_sample, values_from_unit
     from gyrofem.studies.tolerance import run_tolerance_study

@@ -20,7 +20,7 @@ import numpy as np
 from gyrofem.fem.case import Case, inner_radius_at, outer_radius_at
 from gyrofem.fem.errors import GyrofemInputError
 from gyrofem.meshes.lattice import quad9_block
-from gyrofem.meshes.layout import Grid, Patch, plate_feet
+from gyrofem.meshes.layout import Grid, plate_feet
 from gyrofem.meshes.types import ShellMesh
 
 

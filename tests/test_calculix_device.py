@@ -181,7 +181,7 @@ def test_ccx_reads_the_plate_material_in_its_frame(tmp_path):
     for axis, direction in ((2, n), (0, e_t)):
         step += ["*STEP", "*STATIC", "*CLOAD, OP=NEW", *face_loads(axis, direction),
                  "*NODE PRINT, NSET=NALL", "U", "*END STEP"]
-    deck = cd.write_deck(model, default_case(), tmp_path / "cube.inp", element_type="C3D20", step="\n".join(step) + "\n")
+    cd.write_deck(model, default_case(), tmp_path / "cube.inp", element_type="C3D20", step="\n".join(step) + "\n")
     subprocess.run([cd.ccx_executable(), "-i", "cube"], cwd=tmp_path, check=True, capture_output=True)
     text = (tmp_path / "cube.dat").read_text()
     blocks = text.split("displacements (vx,vy,vz) for set NALL")[1:]

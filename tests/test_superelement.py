@@ -411,8 +411,6 @@ def test_thickness_harmonic_gap_is_the_reference_bases_own_harmonic(coarse):
     from gyrofem.fem.assembly.assemble import assemble
     from gyrofem.fem.case import Imperfections, ThicknessHarmonic
     from gyrofem.fem.solvers.modal import modal_analysis
-    from gyrofem.meshes import base as bm
-    from gyrofem.meshes.types import FootTie
     nom = coarse["case"]
     harm = dataclasses.replace(nom, imperfections=Imperfections(
         thickness_harmonics=(ThicknessHarmonic(4, 0.01, math.radians(10.0)),)))

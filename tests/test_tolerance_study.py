@@ -4,7 +4,6 @@ Bit-identical sample tables (the Parquet file's bytes) with 1 and 2 local Dask w
 rerun with the same seed, and after a run killed with SIGTERM half-way and resumed.
 Coarse clamped device, full path, 4 samples (tests/tolerance_cases.py STUDY).
 """
-import math
 import os
 import signal
 import subprocess

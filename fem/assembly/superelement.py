@@ -245,7 +245,7 @@ def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None) -> dict:
     sin parts: from w_{−k}ᵀ A w_k = 0, c_pᵀAc_q = s_pᵀAs_q and c_pᵀAs_q = −s_pᵀAc_q); rows and columns
     of nodes on the axis are added by direct products with their few basis columns."""
     N = basis.order
-    orbits, axis = basis.orbits, basis.axis
+    orbits = basis.orbits
     n_orb = len(orbits)
     n_nodes = A.shape[0] // 3
     orbit_of = -np.ones(n_nodes, np.int64); pos_of = -np.ones(n_nodes, np.int64)

@@ -14,8 +14,6 @@ cost wins.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from gyrofem.studies.calibrate import Forward, calibrate

@@ -38,7 +38,7 @@ import math
 
 import numpy as np
 
-from gyrofem.fem.case import (Case, Ceramic, Damping, Ovality, PointMassSpec, ThicknessHarmonic, _assign_flats,
+from gyrofem.fem.case import (Case, Damping, Ovality, PointMassSpec, ThicknessHarmonic, _assign_flats,
                       _check_ceramic_overlaps, _check_ceramics_axial, _Ctx, _Table)
 from gyrofem.fem.errors import GyrofemInputError
 

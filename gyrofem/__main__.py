@@ -1,6 +1,6 @@
 """``python -m gyrofem ...`` is ``gyrofem ...``."""
 import sys
 
-from gyrofem.cli.main import main
+from gyrofem.cli.main import console_main
 
-sys.exit(main())
+sys.exit(console_main())

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import time
 from pathlib import Path
 
@@ -425,19 +426,26 @@ def test_argparse_prefix_is_not_doubled(work, capsys):
     assert err.startswith("gyrofem: error:") and "gyrofem gyrofem" not in err
 
 
-def test_ctrl_c_in_a_real_run_exits_130_and_writes_nothing(tmp_path):
-    """SIGINT while the reference device is being assembled: one line, exit 130, no folder."""
+def _default_sigint():
+    """preexec_fn: the default SIGINT disposition, as a terminal gives it. A shell without job
+    control starts background commands with SIGINT ignored, and Python then leaves it ignored."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def test_ctrl_c_in_a_real_run_ends_by_sigint_and_writes_nothing(tmp_path):
+    """SIGINT while the reference device is being assembled: one line, no traceback, no folder, and
+    the process ends by SIGINT (what CPython does for any interrupted program; the shell shows
+    status 130). Before the entry point re-raised the interrupt, this route ended by SIGINT or
+    with 130 depending on whether the signal hit a dataclass being built at a lazy import."""
     import signal
     import subprocess
     import sys
     env = {**os.environ, "GYROFEM_CACHE_DIR": "off"}
     env.pop("GYROFEM_DEBUG", None)
     env.pop("GYROFEM_QUIET", None)
-    # A shell without job control starts background commands with SIGINT ignored, and Python then
-    # leaves it ignored: the child gets the default disposition, as a terminal gives it.
     proc = subprocess.Popen([sys.executable, "-m", "gyrofem.cli.main", "run", "-o", str(tmp_path / "out")], cwd=tmp_path,
-                            env=env, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+                            env=env, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
     lines = []
     for line in proc.stderr:            # wait until the work has started (stage log)
         lines.append(line)
@@ -450,7 +458,70 @@ def test_ctrl_c_in_a_real_run_exits_130_and_writes_nothing(tmp_path):
         proc.kill()
         pytest.fail("no exit within 600 s of SIGINT:\n" + "".join(lines) + (proc.communicate()[1] or ""))
     err = "".join(lines) + (rest or "")
-    assert proc.returncode == 130, err
+    assert proc.returncode == -signal.SIGINT, err
     final = [ln for ln in err.strip().splitlines() if ln.strip() and not ln.startswith("[gyrofem]")]
     assert "Traceback" not in err and len(final) == 1 and "interrupted" in final[0], err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+#: a module started with "python -m": gyrofem's own "python -m gyrofem modes", with the command's
+#: work replaced by an interrupt raised either plainly or inside code run by exec() of a string
+#: (where dataclasses and namedtuple build their methods)
+_INTERRUPTED_MODES = """\
+import runpy, sys, time
+import gyrofem.cli.modes
+
+def run(args):
+    {body}
+
+gyrofem.cli.modes.run = run
+sys.argv = ["gyrofem", "modes"]
+runpy.run_module("gyrofem", run_name="__main__")
+"""
+
+
+@pytest.mark.parametrize("where", ["plain", "inside exec"])
+def test_an_interrupt_ends_the_process_by_sigint_wherever_it_is_raised(tmp_path, where):
+    """CPython (3.10+, Py_RunMain) ends a "python -m" process by SIGINT when a KeyboardInterrupt
+    passed through exec()/eval() of a string, even if the program caught it; the plain one gave
+    exit status 130. Both must end the same way: by SIGINT, after one line."""
+    import signal
+    import subprocess
+    import sys
+    body = "raise KeyboardInterrupt" if where == "plain" else 'exec("raise KeyboardInterrupt")'
+    (tmp_path / "interrupted_modes.py").write_text(_INTERRUPTED_MODES.format(body=body))
+    env = {k: v for k, v in os.environ.items() if k not in ("GYROFEM_DEBUG", "GYROFEM_QUIET")}
+    proc = subprocess.run([sys.executable, "-m", "interrupted_modes"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=120, preexec_fn=_default_sigint)
+    assert proc.returncode == -signal.SIGINT, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert lines == ["gyrofem modes: interrupted (Ctrl-C); nothing was written"], proc.stderr
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash (the shell whose loop is tested)")
+def test_ctrl_c_stops_a_shell_loop_of_runs(tmp_path):
+    """A terminal's Ctrl-C goes to the whole foreground process group: the shell and the running
+    command. bash goes on with its loop when the command exits normally (even with status 130)
+    and stops only when the command was killed by SIGINT ("wait and cooperative exit";
+    M. Cracauer, "Proper handling of SIGINT/SIGQUIT"). The loop here must stop at the first run."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    (tmp_path / "interrupted_modes.py").write_text(
+        _INTERRUPTED_MODES.format(body='open("started", "w").close(); time.sleep(120)'))
+    loop = f'for i in 1 2; do "{sys.executable}" -m interrupted_modes; echo "went on after run $i"; done'
+    shell = subprocess.Popen(["bash", "-c", loop], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, start_new_session=True, preexec_fn=_default_sigint)
+    deadline = time.monotonic() + 120
+    while not (tmp_path / "started").exists():      # the first run is asleep in its "work"
+        assert shell.poll() is None and time.monotonic() < deadline, "".join(shell.communicate())
+        time.sleep(0.05)
+    os.killpg(shell.pid, signal.SIGINT)     # Ctrl-C: to the shell and its command
+    try:
+        out, err = shell.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(shell.pid, signal.SIGKILL)
+        pytest.fail("the loop went on after Ctrl-C: " + "".join(shell.communicate()))
+    assert "went on" not in out and shell.returncode == -signal.SIGINT, (out, err)
+    assert "interrupted (Ctrl-C)" in err

@@ -9,7 +9,8 @@ Output: commands that write several files take "-o/--output FOLDER" (a fresh or 
 take a file name.
 
 Errors: bad input is one line on stderr naming the field or file, exit code 2, nothing written;
-Ctrl-C exits with 130. An unexpected error prints one line asking for a bug report; set
+Ctrl-C prints one line and ends the process by SIGINT (status 130 in the shell; a shell loop
+stops too). An unexpected error prints one line asking for a bug report; set
 GYROFEM_DEBUG=1 (or pass --debug) to see its traceback. GYROFEM_QUIET=1 silences the stage log;
 GYROFEM_CACHE_DIR sets the superelement cache folder ("off" disables it).
 """
@@ -149,7 +150,8 @@ def dispatch(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the "gyrofem" script: parse, then :func:`dispatch`."""
+    """Parse, then :func:`dispatch`; return the exit code (130 after Ctrl-C). The "gyrofem"
+    script runs :func:`console_main`, which wraps this."""
     try:
         parser = build_parser()
         args, extra = parser.parse_known_args(argv)
@@ -176,5 +178,44 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGTERM, previous)
 
 
+def _quiet_interrupt_hook(previous):
+    """sys.excepthook that prints nothing for the KeyboardInterrupt :func:`console_main` re-raises
+    (its one line is already on stderr) and hands every other exception to ``previous``."""
+    def hook(kind, value, tb):
+        if not issubclass(kind, KeyboardInterrupt):
+            previous(kind, value, tb)
+    return hook
+
+
+def console_main() -> int:
+    """Entry point of the "gyrofem" script and of "python -m gyrofem": :func:`main`, then end the
+    process the way a Unix shell expects.
+
+    Exit status: :func:`main`'s code, except after Ctrl-C. An interrupted command (partial output
+    removed, one line printed, :data:`EXIT_INTERRUPT` from :func:`main`) re-raises
+    KeyboardInterrupt with a silent ``sys.excepthook``, so CPython finalizes as usual and then
+    ends the process *by SIGINT*, as it ends any interrupted Python program. The shell shows
+    status 130 either way, but only a death by SIGINT tells a calling shell that the user
+    interrupted: ``for c in *.toml; do gyrofem run "$c" ...; done`` then stops at the first
+    Ctrl-C, where an ordinary ``exit(130)`` would make bash go on with the next case (bash's
+    "wait and cooperative exit"; M. Cracauer, "Proper handling of SIGINT/SIGQUIT",
+    https://www.cons.org/cracauer/sigint.html).
+
+    This also makes the status deterministic. Under ``python -m``, CPython (3.10+) ends the
+    process by SIGINT when a KeyboardInterrupt went through code run by ``exec``/``eval`` of a
+    string, *even if it was caught later* (its flag ``_Py_UnhandledKeyboardInterrupt`` is set by
+    ``run_eval_code_obj`` and only cleared by the next such call). ``dataclasses`` and
+    ``namedtuple`` build their methods that way at import, so a Ctrl-C during a lazy import
+    ended the process by SIGINT, and one at any other moment with status 130.
+
+    :func:`main` itself (called in-process, e.g. by tests or a notebook) still returns 130.
+    """
+    code = main()
+    if code == EXIT_INTERRUPT:
+        sys.excepthook = _quiet_interrupt_hook(sys.excepthook)
+        raise KeyboardInterrupt
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console_main())

@@ -146,6 +146,71 @@ def test_band_edges_never_cut_a_pair_and_say_so():
     assert np.sum(np.isclose(near.eigenvalues, lam[7], rtol=1e-9)) == 2
 
 
+def _ring_with_update():
+    """The ring with a rank-2 stiffness update U C⁻¹ Uᵀ of the kind an open electrode net adds
+    (U: the charge each unit nodal displacement puts on two "nets", supported on two arcs of the
+    ring; C: their 2 × 2 capacitance, symmetric positive definite): it breaks the cyclic symmetry,
+    so the pairs it couples to split. Returns K, M, the update and the updated stiffness formed
+    explicitly (sparse: U is zero outside its arcs)."""
+    from gyrofem.fem.solvers.eigen import LowRankUpdate
+    K, M, _ = _ring()
+    U = np.zeros((N_RING, 2))
+    U[10:40, 0] = np.linspace(1.0, 2.0, 30)
+    U[200:215, 1] = np.cos(np.linspace(0.0, 2.0, 15))
+    U[30:40, 1] = 0.5                                   # the two nets overlap on one arc
+    C = np.array([[2.0, 0.4], [0.4, 1.0]]) * 1e-5       # U C⁻¹ Uᵀ ~ 1e5–1e6: as strong as the springs
+    Us = sp.csr_matrix(U)
+    K_u = (K + Us @ sp.csr_matrix(np.linalg.inv(C)) @ Us.T).tocsr()
+    return K, M, LowRankUpdate(U, C), K_u
+
+
+def test_updated_stiffness_sturm_count_by_haynsworth_equals_a_direct_factorization():
+    """neg(A + U C⁻¹ Uᵀ) = neg(A) + pos(C + Uᵀ A⁻¹ U) − r for A = K − σM nonsingular, C positive
+    definite of size r. Derivation (fem.solvers.eigen's docstring): the bordered matrix
+    B = [[A, U], [Uᵀ, −C]] has, by Haynsworth's inertia additivity over its two Schur complements,
+    In(B) = In(−C) + In(A + U C⁻¹ Uᵀ) = In(A) + In(−C − Uᵀ A⁻¹ U), and neg(−C) = r. Independent
+    references: the inertia of an LDLᵀ of the explicitly formed A + U C⁻¹ Uᵀ and the count of the
+    dense generalized eigenvalues, at shifts below, between and above the split pairs (both
+    signs of every term: pos(S) runs from 0 to r over these shifts)."""
+    import scipy.linalg as sla
+
+    from gyrofem.fem.solvers.eigen import ShiftInvert, shifted
+    K, M, upd, K_u = _ring_with_update()
+    lam_u = sla.eigh(K_u.toarray(), M.toarray(), eigvals_only=True)
+    mids = 0.5 * (lam_u[:-1] + lam_u[1:])
+    shifts = np.concatenate([[-0.5 * lam_u[0], 0.5 * lam_u[0]], mids[[0, 1, 2, 5, 10, 40, 200, 500, 700]]])
+    seen_pos = set()
+    for sigma in shifts:
+        op = ShiftInvert(K, M, float(sigma), upd)
+        direct = LDLFactor(shifted(K_u, M, float(sigma))).inertia[0]
+        assert op.count_below == direct == int(np.sum(lam_u < sigma)), sigma
+        seen_pos.add(int(np.sum(np.linalg.eigvalsh(op._S) > 0)))
+        # the Woodbury solve is the inverse of the formed matrix
+        b = np.random.default_rng(1).standard_normal(N_RING)
+        A_u = shifted(K_u, M, float(sigma))
+        x = op.solve(b)
+        assert np.abs(A_u @ x - b).max() <= 1e-9 * np.abs(b).max()
+    assert seen_pos == {0, 1, 2}        # every case of the correction term met
+
+
+def test_updated_pencil_eigenpairs_on_the_unupdated_factor_equal_a_direct_solve():
+    """The eigen-solve of (K + U C⁻¹ Uᵀ, M) on the factor of K − σM (Woodbury shift-invert, the
+    Haynsworth Sturm count) returns the dense generalized eigenvalues of the formed matrix, to
+    1e-10 relative, with the count at each edge equal to the direct count."""
+    import scipy.linalg as sla
+    K, M, upd, K_u = _ring_with_update()
+    lam_u = sla.eigh(K_u.toarray(), M.toarray(), eigvals_only=True)
+    low = eigensolve(K, M, Lowest(12), update=upd)
+    np.testing.assert_allclose(low.eigenvalues, lam_u[:low.eigenvalues.size], rtol=1e-10)
+    assert low.eigenvalues.size >= 12
+    f_lo, f_hi = _hz(lam_u[6]) * (1 - 1e-6), _hz(lam_u[17]) * (1 + 1e-6)
+    band = eigensolve(K, M, Band(f_lo, f_hi), update=upd)
+    lo, hi = (2 * np.pi * np.asarray(band.meta["band_hz"])) ** 2
+    expected = lam_u[(lam_u >= lo) & (lam_u < hi)]
+    np.testing.assert_allclose(band.eigenvalues, expected, rtol=1e-10)
+    assert band.meta["sturm_counts"] == [int(np.sum(lam_u < lo)), int(np.sum(lam_u < hi))]
+
+
 def test_pardiso_stays_on_one_thread_after_threadpoolctl_restores_mkl():
     """threadpoolctl limits and then restores "BLAS" threads around the shell assembly and the
     solves (fem.elements.shell.single_thread_blas); once MKL is loaded (by PARDISO) it is one of

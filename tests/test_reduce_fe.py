@@ -251,3 +251,51 @@ def test_ideal_device_split_with_open_sense_nets_is_the_electrical_conditions_sy
     assert np.allclose(f_red, sense_open, rtol=1e-9, atol=0)
     angle = red.generic_gyro_parameters()["mode_angle_deg"]
     assert abs(abs(angle) - 22.5) < 1e-3
+
+
+def test_open_net_modes_on_the_shorted_modal_factor_equal_a_direct_factorization_of_the_open_net_matrix(device):
+    """The reduction's open-net modes (sense nets open: K_o = K + Θ_o C_oo⁻¹ Θ_oᵀ, the
+    dissertation's eq. 6.4) are solved on the modal solve's LDLᵀ of K with every net shorted
+    (Woodbury shift-invert, fem.solvers.eigen) and Sturm-checked by the Haynsworth count
+    neg(K_o − eM) = neg(K − eM) + pos(C_oo + Θ_oᵀ(K − eM)⁻¹Θ_o) − r. Independent reference: K_o
+    formed explicitly (fem.solvers.harmonic.stiffness_with_conditions) and solved by SciPy's
+    shift-invert Lanczos at σ = 0 on its own SuperLU factorization (another factorization, another
+    library, another start), and the count by the inertia of an LDLᵀ of K_o − eM formed
+    explicitly at the solve's upper band edge e. Tolerances: the 8 modes the pair is chosen
+    from and the reduced model's pair to 1e-10 relative (both solves converge to ~1e-13); the
+    count exact."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    from gyrofem.fem.reduction.two_mode import _check_conditions, _electrical, two_mode
+    from gyrofem.fem.solvers.eigen import Lowest, LowRankUpdate, ShiftInvert, eigensolve, shifted
+    from gyrofem.fem.solvers.factor import LDLFactor
+    from gyrofem.fem.solvers.harmonic import stiffness_with_conditions
+    from gyrofem.fem.solvers.modes import solve_modes
+    model, _ = device
+    conds = _check_conditions(model, None)
+    _, _, o, Uo, Coo, *_ = _electrical(model, conds)
+    assert len(o) == 2                                      # the two sense nets
+    modes = solve_modes(model.M, model.K, 20)               # nets shorted; σ = 0, its LDLᵀ kept
+    K_o = stiffness_with_conditions(model, {name: ("open" if c == "open" else "shorted") for name, c in conds.items()})
+    M = sp.csr_matrix(model.M)
+    lam_direct = np.sort(spla.eigsh(sp.csc_matrix(K_o), k=30, M=sp.csc_matrix(M), sigma=0.0, which="LM",
+                                    tol=1e-13, v0=np.ones(model.ndof) + np.arange(model.ndof) / model.ndof)[0])
+    f_direct = np.sqrt(lam_direct) / (2 * np.pi)
+    red = two_mode(model, damping={"quality_factor": Q_FACTOR}, modes=modes)
+    assert red.meta["reused_modal_factor"]
+    found = np.asarray(red.meta["modes_found_hz"])
+    np.testing.assert_allclose(found, f_direct[:found.size], rtol=1e-10, atol=0)
+    f_pair = np.sort(np.linalg.eigvalsh(red.stiffness / red.mass[0, 0]))
+    np.testing.assert_allclose(np.sqrt(f_pair) / (2 * np.pi), red.meta["pair_frequencies_hz"], rtol=1e-10)
+    assert np.any(np.abs(np.asarray(red.meta["pair_frequencies_hz"])[:, None] / f_direct[None, :] - 1) < 1e-10, axis=1).all()
+    # the same solve as the reduction's (Lowest(nev + residual candidates) on the shorted factor):
+    # its Sturm count at the upper edge against the direct inertia of the formed K_o − eM
+    update = LowRankUpdate(Uo, Coo)
+    res = eigensolve(model.K, M, Lowest(24), update=update,
+                     operator=ShiftInvert(model.K, M, 0.0, update, factor=modes.factor.factor))
+    e = (2 * np.pi * res.meta["band_hz"][1]) ** 2
+    assert res.meta["sturm_counts"][1] == LDLFactor(shifted(K_o, M, e)).inertia[0] == res.eigenvalues.size
+    np.testing.assert_allclose(res.eigenvalues, lam_direct[:res.eigenvalues.size], rtol=1e-10)
+    # the open nets move the pair: the shorted modes are not the answer
+    assert np.abs(modes.frequencies_hz[:found.size] / found - 1).max() > 1e-6

@@ -18,6 +18,12 @@ size's): build and assemble the clamped reference device with the wall mesh refi
   count against the inertia count, pairs complete, and ``--repeat`` runs compared to the last
   digit (the frequencies' largest relative difference between runs).
 
+* with ``--breakdown``: where the checked solve's time goes — one single-right-hand-side solve
+  and the per-column cost of 8- and 32-column block solves on that factor, one sibling numerical
+  refactorization (the Sturm count's, symbolic analysis reused), and the checked solve's
+  operator applications (calls, columns, seconds inside the solves) against the rest (ARPACK's
+  own work, the Rayleigh–Ritz steps, the sibling count).
+
 Wall and CPU seconds are printed (the machine may be shared: compare CPU and wall).
 """
 from __future__ import annotations
@@ -49,7 +55,53 @@ def _since(t):
     return round(w - t[0], 3), round(c - t[1], 3)
 
 
-def one(case_path: str, size: str, n_modes: int, pair: bool, below_hz: float | None, repeat: int) -> dict:
+def _breakdown(F, K, M, sigma, out) -> None:
+    """Per-solve and per-refactorization costs on the factor F of K − σM (``--breakdown``)."""
+    from gyrofem.fem.elements.shell import single_thread_blas
+    from gyrofem.fem.solvers.eigen import shifted
+    n = K.shape[0]
+    rng = np.random.default_rng(0)
+    with single_thread_blas():
+        b = rng.standard_normal(n)
+        F.solve(b)                                          # first call: any lazy setup
+        t = _clock()
+        for _ in range(5):
+            F.solve(b)
+        w, c = _since(t)
+        out["single_solve_s"] = (round(w / 5, 4), round(c / 5, 4))
+        for k in (8, 32):
+            B = rng.standard_normal((n, k))
+            t = _clock()
+            F.solve(B)
+            w, c = _since(t)
+            out[f"block{k}_solve_per_column_s"] = (round(w / k, 4), round(c / k, 4))
+        e = 4.0 * abs(sigma) + (2 * np.pi * 3e4) ** 2           # a shift inside the spectrum
+        A = shifted(K, M, e)
+        t = _clock()
+        with F.sibling(A) as S:
+            out["sibling_refactorization_s"] = _since(t) if S is not None else None
+
+
+def _counted_solves(stats):
+    """Wrap ShiftInvert.solve to count the checked solve's operator applications."""
+    from gyrofem.fem.solvers import eigen
+    orig = eigen.ShiftInvert.solve
+
+    def solve(self, b):
+        t = _clock()
+        x = orig(self, b)
+        w, c = _since(t)
+        stats["calls"] += 1
+        stats["columns"] += 1 if np.ndim(b) == 1 else int(np.shape(b)[1])
+        stats["wall_s"] += w
+        stats["cpu_s"] += c
+        return x
+    eigen.ShiftInvert.solve = solve
+    return orig
+
+
+def one(case_path: str, size: str, n_modes: int, pair: bool, below_hz: float | None, repeat: int,
+        breakdown: bool = False) -> dict:
     os.environ.setdefault("GYROFEM_QUIET", "1")
     from gyrofem import meshes
     from gyrofem.fem.assembly.assemble import assemble
@@ -71,14 +123,24 @@ def one(case_path: str, size: str, n_modes: int, pair: bool, below_hz: float | N
     out["factor_s"] = _since(t)
     out["factor_entries"] = F.fill
     out["pardiso_memory_mb"] = round(F.memory_bytes / 2**20, 1)
+    if breakdown:
+        _breakdown(F, K, M, sigma, out)
     del F
     t = _clock()
     lam0 = eigensolve(K, M, Lowest(n_modes), sturm=False).eigenvalues     # its factor freed here
     out["solve_nosturm_s"] = _since(t)
     out["peak_rss_before_checked_solve_mb"] = round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
+    stats = {"calls": 0, "columns": 0, "wall_s": 0.0, "cpu_s": 0.0}
+    if breakdown:
+        from gyrofem.fem.solvers import eigen
+        orig = _counted_solves(stats)
     t = _clock()
     res = eigensolve(K, M, Lowest(n_modes))
     out["solve_s"] = _since(t)
+    if breakdown:
+        eigen.ShiftInvert.solve = orig
+        out["checked_solve_operator"] = {k: (round(v, 3) if isinstance(v, float) else v) for k, v in stats.items()}
+        out["checked_solve_factorizations"] = res.meta["factorizations"]
     out["ratio_nosturm"] = round(out["solve_nosturm_s"][0] / out["factor_s"][0], 2)
     out["ratio"] = round(out["solve_s"][0] / out["factor_s"][0], 2)
     out["ratio_cpu"] = round(out["solve_s"][1] / out["factor_s"][1], 2)
@@ -145,15 +207,18 @@ def main(argv=None) -> int:
     ap.add_argument("--pair", action="store_true", help="also the n = 2 pair and Bryan factor")
     ap.add_argument("--below-hz", type=float, default=None, help="also every mode below this frequency")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--breakdown", action="store_true", help="also where the checked solve's time goes")
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
-        print(json.dumps(one(args.case, args.sizes[0], args.modes, args.pair, args.below_hz, args.repeat)))
+        print(json.dumps(one(args.case, args.sizes[0], args.modes, args.pair, args.below_hz, args.repeat,
+                             args.breakdown)))
         return 0
     rows = []
     for size in args.sizes:
         cmd = [sys.executable, __file__, "--one", "--case", args.case, "--sizes", size, "--modes", str(args.modes),
                "--repeat", str(args.repeat)] + (["--pair"] if args.pair else []) + \
+              (["--breakdown"] if args.breakdown else []) + \
               (["--below-hz", str(args.below_hz)] if args.below_hz else [])
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:

@@ -184,7 +184,8 @@ def test_updated_stiffness_sturm_count_by_haynsworth_equals_a_direct_factorizati
         op = ShiftInvert(K, M, float(sigma), upd)
         direct = LDLFactor(shifted(K_u, M, float(sigma))).inertia[0]
         assert op.count_below == direct == int(np.sum(lam_u < sigma)), sigma
-        seen_pos.add(int(np.sum(np.linalg.eigvalsh(op._S) > 0)))
+        A = shifted(K, M, float(sigma)).toarray()             # pos(C + Uᵀ A⁻¹ U), densely
+        seen_pos.add(int(np.sum(np.linalg.eigvalsh(upd.C + upd.U.T @ np.linalg.solve(A, upd.U)) > 0)))
         # the Woodbury solve is the inverse of the formed matrix
         b = np.random.default_rng(1).standard_normal(N_RING)
         A_u = shifted(K_u, M, float(sigma))

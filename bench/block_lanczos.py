@@ -3,7 +3,7 @@
     python bench/block_lanczos.py                        # clamped device, 56x20 (≈ 34k DOFs)
     python bench/block_lanczos.py --sizes 136x42 --blocks 4 8 --modes 20
 
-Question it answers (issue 12, "the whole eigen-solve within 2.5× one factorization"): ARPACK's
+Question it answers (the target: the whole Sturm-checked eigen-solve within 2.5× one factorization): ARPACK's
 single-vector shift-invert Lanczos spends ~89 single-right-hand-side solves on the 20 lowest
 modes, plus ≈ 3 products M·x per solve and its own BLAS-2 reorthogonalisation; a PARDISO solve
 of an 8-column block costs ≈ 1/3.4 of 8 single solves at 149k DOFs. Does a block method reach

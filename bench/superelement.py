@@ -110,10 +110,10 @@ def _floor(base, mat, iface, clamp):
     from gyrofem.fem.elements.solid import assemble_solid
     from gyrofem.fem.solvers.eigen import shifted
     from gyrofem.fem.solvers.factor import LDLFactor
-    mats = assemble_solid(base.points, base.elements, mat, None)
     N, P = S.symmetry_order(base.points, base.elements)
     on_axis = np.hypot(base.points[:, 0], base.points[:, 1]) <= S._axis_tol(base.points)
     basis = S.cyclic_basis(len(base.points), P, N, on_axis)
+    mats = assemble_solid(base.points, base.elements[S.sector_elements(base.elements, basis)], mat, None)
     ks = [int(k) for k in np.unique(basis.block)]
     pK = S.harmonic_blocks(mats.K, basis, ks)
     pM = S.harmonic_blocks(mats.M, basis, ks)

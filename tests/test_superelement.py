@@ -71,7 +71,8 @@ def test_cyclic_basis_block_diagonalises_the_base(coarse):
 def test_cyclic_generation_equals_direct_craig_bampton(coarse):
     from gyrofem.fem.assembly import superelement as S
     c = coarse
-    cyc = S.generate(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 2e5, mats=c["mats"])
+    # the production path: per-sector element assembly (S.sector_elements), not c["mats"]
+    cyc = S.generate(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 2e5)
     assert cyc.symmetry_order == 8
     dofs = lambda n: (3 * n[:, None] + np.arange(3)).ravel()  # noqa: E731
     K, M, G, lam = S.craig_bampton_dense(c["mats"].K, c["mats"].M, c["mats"].G, dofs(c["iface"]), dofs(c["clamp"]), 2e5)
@@ -84,6 +85,46 @@ def test_cyclic_generation_equals_direct_craig_bampton(coarse):
     w_cyc = sla.eigh(cyc.K, cyc.M, eigvals_only=True)
     w_dir = sla.eigh(K, M, eigvals_only=True)
     np.testing.assert_allclose(w_cyc, w_dir, rtol=1e-9, atol=1e-9 * w_dir.max())
+
+
+def test_sector_assembly_equals_the_whole_part_where_the_harmonic_blocks_read_it(coarse):
+    """An assembled entry A[r, c] sums the elements holding both nodes, so the elements touching
+    one node per orbit or an axis node give the whole part's rows of those nodes (and, the
+    matrices being symmetric or skew, their columns): the harmonic blocks from them equal the
+    blocks from the whole part's matrices."""
+    from gyrofem.fem.assembly import superelement as S
+    from gyrofem.fem.elements.solid import assemble_solid
+    base, mats = coarse["base"], coarse["mats"]
+    N, P = S.symmetry_order(base.points, base.elements)
+    on_axis = np.hypot(base.points[:, 0], base.points[:, 1]) <= S._axis_tol(base.points)
+    b = S.cyclic_basis(len(base.points), P, N, on_axis)
+    sel = S.sector_elements(base.elements, b)
+    assert sel.size < 0.3 * len(base.elements)                      # about one sector of eight
+    part = assemble_solid(base.points, base.elements[sel], coarse["mat"], None)
+    nodes = np.concatenate([b.orbits[:, 0], b.axis])
+    rows = (3 * nodes[:, None] + np.arange(3)).ravel()
+    for A, B in ((part.K, mats.K), (part.M, mats.M), (part.G, mats.G)):
+        ref = B.tocsr()[rows]
+        assert abs(A.tocsr()[rows] - ref).max() <= 1e-15 * abs(ref).max()
+        HA, HB = S.harmonic_blocks(A, b), S.harmonic_blocks(B, b)
+        for k in HB:
+            assert abs(HA[k] - HB[k]).max() <= 1e-14 * abs(HB[k]).max()
+
+
+def test_element_equivariance_checks_the_rotation_of_the_element_matrices(coarse):
+    """Element matrices of the rotated elements are Q A_e Qᵀ for the base's 8-fold rotation
+    (round-off), and not for a 4-fold rotation operator paired with the 8-fold node map."""
+    from gyrofem.fem.assembly import superelement as S
+    base = coarse["base"]
+    N, P = S.symmetry_order(base.points, base.elements)
+    assert N == 8
+    assert S.element_equivariance(base.points, base.elements, coarse["mat"], P, N) < 1e-12
+    assert S.element_equivariance(base.points, base.elements, coarse["mat"], P, 4) > 1e-2
+    # the mesh without the image of the first sampled element (element 0): no image to compare
+    els = base.elements
+    img = np.flatnonzero((np.sort(els, axis=1) == np.sort(P[els[0]])).all(axis=1))
+    assert img.size == 1 and img[0] != 0
+    assert S.element_equivariance(base.points, np.delete(els, img[0], axis=0), coarse["mat"], P, N) == np.inf
 
 
 def test_superelement_device_equals_the_solid_base_device(coarse):
@@ -174,6 +215,66 @@ def test_cache_roundtrip_and_key(coarse, tmp_path, monkeypatch):
     assert S.part_superelement(c["base"], c["mat"], c["iface"], c["clamp"], 1e5).meta["cache_hit"] is True
     monkeypatch.setenv("GYROFEM_CACHE_DIR", "off")
     assert S.cache_dir() is None and S.load_cached(k1) is None
+
+
+def test_cache_key_follows_the_code_not_its_docstrings_or_comments():
+    """The code part of the key is the syntax tree without docstrings: a docstring, a comment or
+    the layout edited keeps it (no generation pass for the user), a changed number or statement
+    changes it."""
+    from pathlib import Path
+
+    from gyrofem.fem.assembly import superelement as S
+    src = Path(S.__file__).read_text(encoding="utf-8")
+    d = S.code_digest_of(src)
+    assert "def _cb_block(" in src and "# the couplings to the interface stay sparse" in src
+    docs = src.replace('"""Craig–Bampton superelement', '"""Craig-Bampton (edited) superelement', 1)
+    docs = docs.replace('"""Craig–Bampton of one (block of a) part:', '"""Craig–Bampton of one part:', 1)
+    comment = src.replace("# the couplings to the interface stay sparse", "# couplings to the interface: sparse", 1)
+    layout = src.replace("def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):",
+                         "def _cb_block(K, M, G, i, b, cutoff_hz,\n              timings=None, keep=None):", 1)
+    for edited in (docs, comment, layout):
+        assert edited != src and S.code_digest_of(edited) == d
+    code = src.replace("Kh[nb:, nb:] = np.diag(lam)", "Kh[nb:, nb:] = np.diag(lam * 1.0)", 1)
+    assert code != src and S.code_digest_of(code) != d
+    # a function whose body was only its docstring stays valid code (and equal to one with pass)
+    assert S.code_digest_of('def f():\n    """doc."""\n') == S.code_digest_of("def f():\n    pass\n")
+    fem = Path(S.__file__).resolve().parent.parent
+    assert all((fem / name).is_file() for name in S.CONTENT_MODULES)
+
+
+def test_cache_key_covers_every_module_a_generation_pass_imports(tmp_path):
+    """Run a (4-fold symmetric, axis nodes included) generation pass in a fresh interpreter; each
+    package module it imports must be in the key's CONTENT_MODULES or declared content-neutral."""
+    import subprocess
+    import sys
+    code = """
+import json, sys
+import numpy as np
+from gyrofem.fem.assembly import superelement as S
+from gyrofem.fem.elements.solid import box_hex27
+from gyrofem.fem.materials import IsotropicMaterial
+pts, els, faces = box_hex27((2.0, 2.0, 1.0), (2, 2, 1), origin=(-1.0, -1.0, 0.0))
+mat = IsotropicMaterial(name="steel", youngs_modulus=2e11, poisson_ratio=0.3, density=7800.0)
+top = np.unique(faces["z+"]); clamp = np.unique(faces["z-"])
+se = S.generate(pts, els, mat, top, clamp, 1e4)
+print(json.dumps([se.symmetry_order, {n: getattr(m, "__file__", None) for n, m in sys.modules.items()
+                                       if n == "gyrofem" or n.startswith("gyrofem.")}]))
+"""
+    env = dict(os.environ, GYROFEM_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    import json
+    from pathlib import Path
+
+    from gyrofem.fem.assembly import superelement as S
+    order, loaded = json.loads(out.stdout.splitlines()[-1])
+    assert order == 4
+    fem = Path(S.__file__).resolve().parent.parent
+    content = {str(fem / n) for n in S.CONTENT_MODULES}
+    missing = [n for n, f in loaded.items() if n not in S.CONTENT_NEUTRAL_MODULES
+               and str(Path(f).resolve()) not in content]
+    assert not missing, f"modules of the generation pass not in the cache key: {missing}"
 
 
 def test_symmetry_detection_rejects_a_perturbed_mesh(coarse):

@@ -37,12 +37,15 @@ with the rotated-frame component vectors b_{j,c} = R^j e_c gives
 (nodes on the axis: their z component is in H_0, x and y in H_1). With V = [V_0 … V_⌊N/2⌋]
 orthogonal, VᵀKV is block diagonal, so each block is reduced on its own (an n/N- or
 2n/N-DOF 3-D problem instead of the n-DOF one) and the superelement is reassembled exactly:
-S = Σ_k W_k S_k W_kᵀ with W_k the interface rows of V_k (and likewise M̂, Ĝ). The symmetry is
-detected from the mesh (points and elements mapped onto themselves) and checked on the
-assembled matrices (‖QK − KQ‖ on random vectors); a part without it is reduced directly.
+S = Σ_k W_k S_k W_kᵀ with W_k the interface rows of V_k (and likewise M̂, Ĝ). Only the rows of
+one node per orbit enter the blocks, so only the elements touching those nodes (about one
+sector) are assembled. The symmetry is detected from the mesh (points and elements mapped onto
+themselves) and checked on the element matrices (Q A_e Qᵀ = A_Qe on sampled elements) or on
+given assembled matrices (‖QK − KQ‖ on random vectors); a part without it is reduced directly.
 """
 from __future__ import annotations
 
+import ast
 import contextlib
 import hashlib
 import math
@@ -240,7 +243,8 @@ def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None) -> dict:
 
         H_k[(d,p),(c,q)] = w_pᴴ A w_q = Σ_m e^{ikmα} (A_{a_p0, a_qm} R^m)_{dc}
 
-    needs only the rows of one node per orbit (1/N of A). In the real cos/sin basis of
+    needs only the rows of one node per orbit (1/N of A; A may be assembled from the elements of
+    :func:`sector_elements` alone). In the real cos/sin basis of
     :func:`cyclic_basis` the block is Re H (k = 0, N/2) or [[Re H, Im H], [−Im H, Re H]] (cos and
     sin parts: from w_{−k}ᵀ A w_k = 0, c_pᵀAc_q = s_pᵀAs_q and c_pᵀAs_q = −s_pᵀAc_q); rows and columns
     of nodes on the axis are added by direct products with their few basis columns."""
@@ -298,9 +302,8 @@ def _one_block(A, AT, basis, k, X, j, cj, mj, alpha, ng):
     return H.tocsr()
 
 
-def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
-    """max over 3 random vectors of ‖Q A x − A Q x‖ / ‖A x‖ for the symmetry operator Q."""
-    rng = np.random.default_rng(0) if rng is None else rng
+def _symmetry_operator(P: np.ndarray, N: int):
+    """x ↦ Q x, the rotation by 2π/N of a 3-DOF-per-node field: (Q x)[P[a]] = R x[a]."""
     R = _rotation(2 * math.pi / N)
     n_nodes = P.size
 
@@ -309,11 +312,65 @@ def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
         y.reshape(n_nodes, 3)[P] = x.reshape(n_nodes, 3) @ R.T
         return y
 
+    return Q
+
+
+def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
+    """max over 3 random vectors of ‖Q A x − A Q x‖ / ‖A x‖ for the symmetry operator Q."""
+    rng = np.random.default_rng(0) if rng is None else rng
+    Q = _symmetry_operator(P, N)
     worst = 0.0
     for _ in range(3):
-        x = rng.standard_normal(3 * n_nodes)
+        x = rng.standard_normal(3 * P.size)
         ax = A @ x
         worst = max(worst, float(np.linalg.norm(Q(ax) - A @ Q(x)) / np.linalg.norm(ax)))
+    return worst
+
+
+def sector_elements(elements: np.ndarray, basis: CyclicBasis) -> np.ndarray:
+    """Indices of the elements that touch the first node a_p0 of an orbit or a node on the axis:
+    the only elements :func:`harmonic_blocks` needs (the rows of one node per orbit, and the rows
+    and columns of the axis nodes). An entry A[r, c] of an assembled matrix is the sum over the
+    elements holding both r and c, so the matrices of these elements alone equal the whole
+    part's in those rows and columns (bit for bit: the same contributions, summed in the same
+    element order). On the default 8-fold base: 17 % of the elements (one sector and its
+    neighbours' first layer)."""
+    elements = np.asarray(elements, np.int64)
+    n_nodes = int(max(elements.max() + 1, basis.orbits.max(initial=-1) + 1, basis.axis.max(initial=-1) + 1))
+    needed = np.zeros(n_nodes, bool)
+    needed[basis.orbits[:, 0]] = True
+    needed[basis.axis] = True
+    return np.flatnonzero(needed[elements].any(axis=1))
+
+
+def element_equivariance(points, elements, material, P: np.ndarray, N: int, n_sample: int = 16) -> float:
+    """Frame check of the element matrices under the symmetry: max over ``n_sample`` elements e
+    (evenly spread through the list) and 3 random vectors of ‖A_e' Q x − Q A_e x‖ / ‖A_e x‖, A = K, M
+    and G assembled from e alone and from e' = the mesh's element on the rotated node set P[e]
+    (A_e' = Q A_e Qᵀ exactly when the material is isotropic about z and the element kernel frame
+    indifferent). With the mesh's invariance (:func:`rotation_permutation`: the element node sets
+    map onto each other) this is what makes the assembled K, M, G commute with Q, checked without
+    assembling the whole part (:func:`commutes` checks the assembled matrices themselves). inf if
+    an image element is missing."""
+    from gyrofem.fem.elements.solid import assemble_solid
+    points = np.asarray(points, float)
+    elements = np.asarray(elements, np.int64)
+    E = len(elements)
+    idx = np.unique(np.linspace(0, E - 1, min(n_sample, E)).round().astype(np.int64))
+    where = {np.sort(row).tobytes(): j for j, row in enumerate(elements)}
+    img = [where.get(np.sort(P[elements[e]]).tobytes()) for e in idx]
+    if any(j is None for j in img):
+        return math.inf
+    A = assemble_solid(points, elements[idx], material, None)
+    B = assemble_solid(points, elements[np.asarray(img, np.int64)], material, None)
+    Q = _symmetry_operator(P, N)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for a, b in ((A.K, B.K), (A.M, B.M), (A.G, B.G)):
+        for _ in range(3):
+            x = rng.standard_normal(3 * P.size)
+            ax = a @ x
+            worst = max(worst, float(np.linalg.norm(b @ Q(x) - Q(ax)) / np.linalg.norm(ax)))
     return worst
 
 
@@ -466,8 +523,14 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
 
     ``interface_nodes``: node indices shared with the rest of the model (all 3 DOFs);
     ``fixed_nodes``: clamped nodes; ``mats``: the part's assembled :class:`fem.elements.solid.SolidMatrices`
-    (assembled here if None); ``symmetry``: True (detect), False (direct reduction) or a
-    precomputed (N, P) of :func:`symmetry_order`.
+    (its symmetry then checked on them, :func:`commutes`); if None, a symmetric part assembles
+    only the elements of :func:`sector_elements` — about one sector: the rows the harmonic blocks
+    read, identical to the whole part's — and checks the rotation on sampled element matrices
+    (:func:`element_equivariance`); a part without symmetry is assembled whole. On the default
+    base this took the element assembly from 36.6 s wall (30 s of it system time: first-touch page
+    faults of the whole part's triplets) to 3.2 s, and the pass's peak from 3.4 to 2.8 GB, with
+    the cached content the same bit for bit (bench/superelement.py). ``symmetry``: True
+    (detect), False (direct reduction) or a precomputed (N, P) of :func:`symmetry_order`.
 
     BLAS runs on one thread: OpenBLAS splits its dense products differently for each thread
     count, and the cached content is the same bit for bit on any machine setting (measured on
@@ -534,28 +597,42 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
     fixed = np.unique(np.asarray(fixed_nodes, np.int64))
     if np.intersect1d(iface, fixed).size:
         raise GyrofemInputError("superelement: a node is both on the interface and clamped")
-    if mats is None:
-        with clock("element_assembly"):
-            mats = assemble_solid(points, elements, material, None)
-    clock.start("symmetry")
-    K, M, G = mats.K.tocsr(), mats.M.tocsr(), mats.G.tocsr()
     n_nodes = len(points)
     dof = lambda nodes: (3 * nodes[:, None] + np.arange(3)).ravel()  # noqa: E731
     b_phys = dof(iface)
+    clock.start("symmetry")
     if isinstance(symmetry, tuple):
         N, P = symmetry
     else:
         N, P = symmetry_order(points, elements) if symmetry else (1, None)
-    if N > 1:
-        err = max(commutes(K, P, N), commutes(M, P, N), commutes(G, P, N))
-        if err > 1e-9:
-            N, P = 1, None
     if N > 1:
         on_iface = np.zeros(n_nodes, bool); on_iface[iface] = True
         on_fixed = np.zeros(n_nodes, bool); on_fixed[fixed] = True
         if not (np.array_equal(on_iface[P], on_iface) and np.array_equal(on_fixed[P], on_fixed)):
             N, P = 1, None
     clock.stop()
+    basis = None
+    if N > 1:
+        with clock("cyclic_basis"):
+            on_axis = np.hypot(points[:, 0], points[:, 1]) <= _axis_tol(points)
+            basis = cyclic_basis(n_nodes, P, N, on_axis)
+    if N > 1 and mats is None:
+        # per-sector assembly: only the elements whose rows the harmonic blocks read
+        # (sector_elements), the whole part's values in those rows; the symmetry of the matrices
+        # checked on the element level (element_equivariance) instead of on the assembled part
+        with clock("element_assembly"):
+            mats = assemble_solid(points, elements[sector_elements(elements, basis)], material, None)
+        with clock("symmetry"):
+            if element_equivariance(points, elements, material, P, N) > 1e-9:
+                N, P, basis, mats = 1, None, None, None
+    elif N > 1:
+        with clock("symmetry"):
+            if max(commutes(mats.K, P, N), commutes(mats.M, P, N), commutes(mats.G, P, N)) > 1e-9:
+                N, P, basis = 1, None, None
+    if mats is None:
+        with clock("element_assembly"):
+            mats = assemble_solid(points, elements, material, None)
+    K, M, G = mats.K.tocsr(), mats.M.tocsr(), mats.G.tocsr()
     if N == 1:
         Kh, Mh, Gh, lam = craig_bampton_dense(K, M, G, b_phys, dof(fixed), cutoff_hz)
         harm = np.zeros(lam.size, np.int64)
@@ -563,8 +640,6 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
                           float(cutoff_hz), 1, {"generation_s": time.perf_counter() - t0, "blocks": 1})
         return se
     clock.start("cyclic_basis")
-    on_axis = np.hypot(points[:, 0], points[:, 1]) <= _axis_tol(points)
-    basis = cyclic_basis(n_nodes, P, N, on_axis)
     V = basis.V
     col_iface = np.isin(basis.node, iface)
     col_fixed = np.isin(basis.node, fixed)
@@ -670,24 +745,71 @@ def cache_dir() -> Path | None:
     return _cache_dir()
 
 
+#: the modules whose code makes the cached content, as paths under the ``fem`` package folder:
+#: the generation pass itself, the element matrices, the material law, the sparse LDLᵀ and its
+#: ordering, the eigen-solver (tests/test_superelement.py runs a pass and checks that every
+#: module of the package it imports is here or in :data:`CONTENT_NEUTRAL_MODULES`)
+CONTENT_MODULES = ("assembly/superelement.py", "elements/solid.py", "materials.py", "solvers/factor.py",
+                   "solvers/eigen.py", "solvers/ordering.py")
+#: modules (dotted names) a generation pass imports whose code does not enter the content: the
+#: package ``__init__`` files and version, the error class, the cache folder and its size bound,
+#: and the shell element modules, imported for ``single_thread_blas`` only (a thread limit: the
+#: content is the same for any BLAS thread count)
+CONTENT_NEUTRAL_MODULES = ("gyrofem", "gyrofem.version", "gyrofem.fem", "gyrofem.fem.assembly",
+                           "gyrofem.fem.elements", "gyrofem.fem.solvers", "gyrofem.fem.errors", "gyrofem.fem.cache",
+                           "gyrofem.fem.elements.shell", "gyrofem.fem.elements.shell_basis")
+
+
+class _StripDocstrings(ast.NodeTransformer):
+    """Removes the string-constant expression statements (docstrings, bare strings: no-ops)."""
+
+    def visit_Expr(self, node):
+        if isinstance(node.value, ast.Constant) and isinstance(node.value.value, str):
+            return None
+        return node
+
+    def generic_visit(self, node):
+        node = super().generic_visit(node)
+        if isinstance(getattr(node, "body", None), list) and not node.body:    # only a docstring
+            node.body = [ast.Pass()]
+        return node
+
+
+def code_digest_of(source: str) -> str:
+    """SHA-256 of the code of one module's ``source``: its syntax tree without docstrings (and
+    without the comments, layout and line numbers the tree never holds), as ``ast.dump`` writes it.
+    An edit of a docstring, a comment or the formatting keeps the digest; any change of the code
+    changes it. (The dump's format belongs to the Python version: another Python gives other
+    digests, i.e. one more generation pass.)"""
+    tree = _StripDocstrings().visit(ast.parse(source))
+    return hashlib.sha256(ast.dump(tree, annotate_fields=True, include_attributes=False).encode()).hexdigest()
+
+
 def _code_digest() -> str:
-    """Hash of the source of the modules that make the superelement (element matrices, material
-    law, this reduction, the sparse factorization): a code change invalidates the cache."""
+    """Digest of the code of :data:`CONTENT_MODULES` (:func:`code_digest_of`) and of the numerical
+    libraries' versions (NumPy, SciPy, MKL: their kernels decide the content's last digits)."""
+    from importlib import metadata
     h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    for name in ("solid.py", "materials.py", "superelement.py", "solvers/factor.py", "solvers/eigen.py",
-                 "solvers/ordering.py"):
+    fem = Path(__file__).resolve().parent.parent
+    for name in CONTENT_MODULES:
+        h.update(name.encode())
         try:
-            h.update((here / name).read_bytes())
-        except OSError:
-            h.update(name.encode())
+            h.update(code_digest_of((fem / name).read_text(encoding="utf-8")).encode())
+        except (OSError, SyntaxError, ValueError):
+            h.update(b"missing")
+    for lib in ("numpy", "scipy", "mkl"):
+        try:
+            h.update(f"{lib}={metadata.version(lib)}".encode())
+        except metadata.PackageNotFoundError:
+            h.update(f"{lib}=none".encode())
     return h.hexdigest()
 
 
 def cache_key(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz) -> str:
     """SHA-256 of everything the generation pass depends on (the base's geometry and mesh, material,
-    interface and clamp sets, cutoff, and the source of the code that computes it) — nothing of
-    the wall: every wall tied to the same base design shares the entry."""
+    interface and clamp sets, cutoff, the code that computes it without its docstrings and
+    comments, and the numerical libraries' versions: :func:`_code_digest`) — nothing of the wall:
+    every wall tied to the same base design shares the entry."""
     h = hashlib.sha256()
     h.update(f"gyrofem-superelement-v{CACHE_VERSION}".encode())
     h.update(_code_digest().encode())

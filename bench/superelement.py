@@ -14,7 +14,9 @@ fresh memory cost 0.4–7 s of *system* time per GB (measured: touching 2 GB too
 system time depending on the other jobs), so CPU = user + system there depends on the load. The
 user seconds are what an idle machine's CPU time is close to. ``--floor`` factors each harmonic
 block's K_ii once more on its own (PARDISO LDLᵀ, one thread, ordering + symbolic + numeric) and
-once numerically only (the Sturm sibling's cost): the floor of a pass that needs one
+once numerically only at the cutoff (the Sturm sibling's cost), and for the cos/sin blocks
+0 < k < N/2 the same with the complex Hermitian LDLᴴ of half the size that the pass uses there
+(its count below the cutoff must be half the real form's): the floor of a pass that needs one
 factorization per harmonic for the constraint modes and one more for the Sturm count.
 """
 from __future__ import annotations
@@ -92,7 +94,7 @@ def main(argv=None) -> int:
                inner_stages_wall_cpu_user_s=se.meta.get("timings_s"), blocks=se.meta.get("block_timings_s"),
                generation_cpu_s=se.meta.get("generation_cpu_s"))
     if args.floor:
-        rec["floor"] = _floor(base, mat, iface, clamp)
+        rec["floor"] = _floor(base, mat, iface, clamp, cutoff)
     r = resource.getrusage(resource.RUSAGE_SELF)
     rec.update(process_user_s=r.ru_utime, process_sys_s=r.ru_stime, peak_rss_mb=r.ru_maxrss / 1024,
                load_average_end=os.getloadavg())
@@ -102,14 +104,17 @@ def main(argv=None) -> int:
     return 0
 
 
-def _floor(base, mat, iface, clamp):
-    """One PARDISO LDLᵀ of each harmonic's K_ii (full, and numeric only on the same analysis)."""
+def _floor(base, mat, iface, clamp, cutoff):
+    """One PARDISO LDLᵀ of each harmonic's K_ii (full, and numeric only on the same analysis: the
+    Sturm count of K_ii − λ_c M_ii); for the cos/sin blocks also the complex Hermitian LDLᴴ of half
+    the size (the same two timings, its count: half the real form's)."""
     import numpy as np
 
     from gyrofem.fem.assembly import superelement as S
     from gyrofem.fem.elements.solid import assemble_solid
     from gyrofem.fem.solvers.eigen import shifted
-    from gyrofem.fem.solvers.factor import LDLFactor
+    from gyrofem.fem.solvers.factor import HermitianLDLFactor, LDLFactor
+    cutoff = float(cutoff)
     N, P = S.symmetry_order(base.points, base.elements)
     on_axis = np.hypot(base.points[:, 0], base.points[:, 1]) <= S._axis_tol(base.points)
     basis = S.cyclic_basis(len(base.points), P, N, on_axis)
@@ -119,23 +124,43 @@ def _floor(base, mat, iface, clamp):
     pM = S.harmonic_blocks(mats.M, basis, ks)
     col_iface, col_fixed = np.isin(basis.node, iface), np.isin(basis.node, clamp)
     out = {}
+    lam_c = (2 * np.pi * cutoff) ** 2
     for k in ks:
         in_k = np.flatnonzero(basis.block == k)
+        order = S._real_form_order(basis, k)
+        if order is not None:
+            in_k = in_k[order]
+        Kk = pK[k] if order is None else pK[k][order][:, order]
+        Mk = pM[k] if order is None else pM[k][order][:, order]
         loc = np.flatnonzero(~col_fixed[in_k])
         i = np.flatnonzero(~col_iface[in_k[loc]])
-        Kii = pK[k][loc][:, loc][i][:, i].tocsr()
-        Mii = pM[k][loc][:, loc][i][:, i].tocsr()
+        Kii = Kk[loc][:, loc][i][:, i].tocsr()
+        Mii = Mk[loc][:, loc][i][:, i].tocsr()
         A = shifted(Kii, Mii, 0.0)
         u = _usage()
         F = LDLFactor(A)
         full = _since(u)
         u = _usage()
-        with F.sibling(A) as sib:
-            assert sib is not None
-        numeric = _since(u)
+        with F.sibling(shifted(Kii, Mii, lam_c)) as sib:
+            numeric = _since(u)
+            count = sib.n_negative
         out[k] = {"n": int(A.shape[0]), "factor_entries": F.fill, "factor_mb": F.memory_bytes / 2**20,
-                  "full": full, "numeric_only": numeric}
+                  "full": full, "numeric_only": numeric, "count_below_cutoff": count}
         del F
+        h = A.shape[0] // 2
+        if order is not None and S._is_real_form(A, h):
+            C = S._complex_half(A, h)
+            u = _usage()
+            H = HermitianLDLFactor(C)
+            hfull = _since(u)
+            u = _usage()
+            with H.sibling(S._complex_half(shifted(Kii, Mii, lam_c), h)) as sib:
+                hnumeric = _since(u)
+                hcount, hpert = sib.n_negative, sib.perturbed_pivots
+            out[k]["hermitian"] = {"n": h, "factor_entries": H.fill, "factor_mb": H.memory_bytes / 2**20,
+                                   "full": hfull, "numeric_only": hnumeric, "count_below_cutoff": hcount,
+                                   "perturbed_pivots": hpert}
+            del H
     return out
 
 
@@ -151,11 +176,16 @@ def _print(rec):
         print(f"  {name:32s} {w:8.2f} {u:8.2f} {c - u:8.2f}")
     for k, b in (rec["blocks"] or {}).items():
         parts = ", ".join(f"{n} {v[2]:.2f}" for n, v in b.items() if isinstance(v, list))
-        print(f"  k = {k}: {b['interior_dofs']} interior + {b['interface_dofs']} interface DOFs; user s: {parts}")
+        form = "complex Hermitian LDLᴴ" if b.get("hermitian") else "real LDLᵀ"
+        print(f"  k = {k}: {b['interior_dofs']} interior + {b['interface_dofs']} interface DOFs ({form}); user s: {parts}")
     for k, f in (rec.get("floor") or {}).items():
-        print(f"  floor k = {k}: n = {f['n']}, L {f['factor_entries'] / 1e6:.1f} M entries ({f['factor_mb']:.0f} MB): "
-              f"one LDLT {f['full']['user_s']:.2f} user / {f['full']['sys_s']:.2f} sys s, numeric only "
-              f"{f['numeric_only']['user_s']:.2f} / {f['numeric_only']['sys_s']:.2f}")
+        for name, g in (("LDLT", f), ("LDLH", f.get("hermitian"))):
+            if g is None:
+                continue
+            print(f"  floor k = {k} {name}: n = {g['n']}, L {g['factor_entries'] / 1e6:.1f} M entries "
+                  f"({g['factor_mb']:.0f} MB): one factorization {g['full']['user_s']:.2f} user / "
+                  f"{g['full']['sys_s']:.2f} sys s, numeric only {g['numeric_only']['user_s']:.2f} / "
+                  f"{g['numeric_only']['sys_s']:.2f}; count below the cutoff {g['count_below_cutoff']}")
     print(f"process: user {rec['process_user_s']:.1f} s, sys {rec['process_sys_s']:.1f} s, peak RSS "
           f"{rec['peak_rss_mb']:.0f} MB; load average {rec['load_average_start'][0]:.1f} -> "
           f"{rec['load_average_end'][0]:.1f} (shared machine)")

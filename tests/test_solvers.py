@@ -6,7 +6,9 @@ Independent references:
 * a ring of N equal masses m with nearest- and second-neighbour springs k1, k2 and ground springs
   kg (a circulant, N-fold cyclic structure): the Fourier modes cos jθ_i, sin jθ_i (θ_i = 2πi/N) are
   exact with λ_j = (kg + 2k1(1 − cos(2πj/N)) + 2k2(1 − cos(4πj/N)))/m, each j = 1 … N/2 − 1 an exactly
-  degenerate pair (j and N − j).
+  degenerate pair (j and N − j);
+* the ring of n nodes with a phase θ on its bonds, H = 2I − e^{iθ}S − e^{−iθ}Sᵀ (S the cyclic
+  shift; complex Hermitian): λ_j = 2 − 2 cos(2πj/n + θ), j = 0 … n − 1 (closed form).
 """
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from gyrofem.fem.solvers.eigen import Band, Below, Lowest, Nearest, eigensolve, sturm_count
-from gyrofem.fem.solvers.factor import LDLFactor, SparseFactor
+from gyrofem.fem.solvers.factor import HermitianLDLFactor, LDLFactor, SparseFactor
 
 N_RING = 720
 KG, K1, K2, MASS = 1.0e3, 4.0e5, 1.0e5, 2.0e-3
@@ -77,6 +79,33 @@ def test_ldl_inertia_equals_the_exact_eigenvalue_count():
     assert SparseFactor(A - 1.7 * sp.identity(n)).inertia == (int(np.sum(lam < 1.7)), 0, int(np.sum(lam > 1.7)))
     # a non-symmetric matrix goes to LU (no inertia)
     assert SparseFactor(A + sp.diags(np.ones(n - 1), 1)).inertia is None
+
+
+def test_hermitian_ldl_inertia_equals_the_exact_count_and_half_the_real_forms():
+    """Complex Hermitian LDLᴴ (PARDISO type −4, 1×1 pivots): the inertia of H − σI is the closed-form
+    count of the phased ring; the real form [[A, B], [−B, A]] of H = A − iB has each eigenvalue
+    twice (its real LDLᵀ counts double); block solves and a sibling factorization."""
+    n, theta = 2000, 0.3
+    i = np.arange(n)
+    S = sp.csr_matrix((np.ones(n), (i, (i + 1) % n)), shape=(n, n))
+    H = (2 * sp.identity(n) - np.exp(1j * theta) * S - np.exp(-1j * theta) * S.T).tocsr()
+    lam = 2 - 2 * np.cos(2 * np.pi * i / n + theta)
+    rng = np.random.default_rng(2)
+    B = rng.standard_normal((n, 4)) + 1j * rng.standard_normal((n, 4))
+    for sigma in (-0.5, 0.3, 1.7, 3.9):
+        A = (H - sigma * sp.identity(n)).tocsr()
+        F = HermitianLDLFactor(A)
+        assert F.perturbed_pivots == 0
+        assert F.inertia == (int(np.sum(lam < sigma)), 0, int(np.sum(lam > sigma)))
+        X = F.solve(B)
+        assert np.abs(A @ X - B).max() < 1e-8 * np.abs(X).max()
+        R = sp.bmat([[A.real, -A.imag], [A.imag, A.real]], format="csr")       # A − iB with B = −Im A
+        assert LDLFactor(R).inertia == tuple(2 * c for c in F.inertia)
+    F = HermitianLDLFactor((H - 0.3 * sp.identity(n)).tocsr())
+    with F.sibling((H - 1.7 * sp.identity(n)).tocsr()) as G:
+        assert G.perturbed_pivots == 0 and G.n_negative == int(np.sum(lam < 1.7))
+    X = F.solve(B)
+    assert np.abs((H - 0.3 * sp.identity(n)) @ X - B).max() < 1e-8 * np.abs(X).max()
 
 
 def _plain_lanczos(K, M, v0, steps):

@@ -74,6 +74,9 @@ def test_cyclic_generation_equals_direct_craig_bampton(coarse):
     # the production path: per-sector element assembly (S.sector_elements), not c["mats"]
     cyc = S.generate(c["base"].points, c["base"].elements, c["mat"], c["iface"], c["clamp"], 2e5)
     assert cyc.symmetry_order == 8
+    # the cos/sin blocks 0 < k < 4 through the complex Hermitian LDLᴴ of half their size
+    assert {k: b["hermitian"] for k, b in cyc.meta["block_timings_s"].items()} == {
+        0: False, 1: True, 2: True, 3: True, 4: False}
     dofs = lambda n: (3 * n[:, None] + np.arange(3)).ravel()  # noqa: E731
     K, M, G, lam = S.craig_bampton_dense(c["mats"].K, c["mats"].M, c["mats"].G, dofs(c["iface"]), dofs(c["clamp"]), 2e5)
     nb = cyc.n_interface_dofs
@@ -226,15 +229,14 @@ def test_cache_key_follows_the_code_not_its_docstrings_or_comments():
     from gyrofem.fem.assembly import superelement as S
     src = Path(S.__file__).read_text(encoding="utf-8")
     d = S.code_digest_of(src)
-    assert "def _cb_block(" in src and "# the couplings to the interface stay sparse" in src
-    docs = src.replace('"""Craig–Bampton superelement', '"""Craig-Bampton (edited) superelement', 1)
-    docs = docs.replace('"""Craig–Bampton of one (block of a) part:', '"""Craig–Bampton of one part:', 1)
-    comment = src.replace("# the couplings to the interface stay sparse", "# couplings to the interface: sparse", 1)
-    layout = src.replace("def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):",
-                         "def _cb_block(K, M, G, i, b, cutoff_hz,\n              timings=None, keep=None):", 1)
+    assert src.startswith('"""') and "\ndef _cb_block(" in src and "> 1e-9" in src
+    docs = '"""Edited. ' + src[3:]                                             # the module docstring
+    docs = docs.replace('\n    """', '\n    """Edited. ', 1)                  # and a function's
+    comment = src.replace("\ndef _cb_block(", "\n# a new comment\ndef _cb_block(", 1)
+    layout = src.replace("\nimport numpy as np\n", "\n\nimport numpy as np  # arrays\n", 1)
     for edited in (docs, comment, layout):
         assert edited != src and S.code_digest_of(edited) == d
-    code = src.replace("Kh[nb:, nb:] = np.diag(lam)", "Kh[nb:, nb:] = np.diag(lam * 1.0)", 1)
+    code = src.replace("> 1e-9", "> 1e-8", 1)
     assert code != src and S.code_digest_of(code) != d
     # a function whose body was only its docstring stays valid code (and equal to one with pass)
     assert S.code_digest_of('def f():\n    """doc."""\n') == S.code_digest_of("def f():\n    pass\n")

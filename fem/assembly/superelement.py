@@ -58,6 +58,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from gyrofem.fem.errors import GyrofemInputError
+from gyrofem.fem.solvers.factor import LDLFactor
 
 #: format of the cached generation-pass files (bump when the content or its meaning changes)
 CACHE_VERSION = 3
@@ -454,11 +455,107 @@ def _partition(A, i, b):
     return take(0, 0), take(0, 1).tocsc(), take(1, 1).toarray(), take(1, 0)
 
 
-def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
+def _complex_half(R, h: int) -> sp.csr_matrix:
+    """A − iB of a real form R = [[A, B], [−B, A]] (2h × 2h, sparse), on the pattern of R's first
+    h rows (entries (r, c) and (r, c + h) merged, explicit zeros kept: two real forms with one
+    pattern give one pattern, as :meth:`fem.solvers.factor.LDLFactor.sibling` needs)."""
+    R = sp.csr_matrix(R)
+    top = R[:h].tocoo()
+    upper = top.col >= h
+    vals = np.where(upper, -1j * top.data, top.data)
+    C = sp.csr_matrix((vals, (top.row, np.where(upper, top.col - h, top.col))), shape=(h, h))
+    C.sum_duplicates()
+    return C
+
+
+def _is_real_form(R, h: int, tol: float = 1e-13) -> bool:
+    """‖R_22 − R_11‖, ‖R_21 + R_12‖ ≤ tol·‖R‖ (max norms): R = [[A, B], [−B, A]]."""
+    R = sp.csr_matrix(R)
+    scale = abs(R).max()
+    return bool(abs(R[h:, h:] - R[:h, :h]).max() <= tol * scale and abs(R[h:, :h] + R[:h, h:]).max() <= tol * scale)
+
+
+def _hermitian_ok(F) -> bool:
+    return F.perturbed_pivots == 0
+
+
+class _RealFormFactor(LDLFactor):
+    """The factorization of a real form R = [[A, B], [−B, A]] (2h DOFs) through the complex
+    Hermitian LDLᴴ of H = A − iB (h DOFs, :class:`fem.solvers.factor.HermitianLDLFactor`).
+
+    R [u; v] = b  ⟺  H (u + iv) = b_1 + i b_2, so ``solve`` is one complex solve of half the size;
+    every eigenvalue of R is one of H, twice (``inertia`` doubled). Why: the cos/sin harmonic
+    blocks 0 < k < N/2 are real forms; on the default base's k = 2 block (measured with
+    PARDISO on one thread, shared machine; bench/superelement.py ``--floor`` repeats it) the LDLᴴ took 2.9 s user against 5.0 s for the real LDLᵀ, 301 against 501 MB,
+    the constraint modes 1.0 against 2.4 s, single solves the same (0.052 against 0.056 s). A
+    subclass of LDLFactor in name only (``fem.solvers.eigen.sturm_count`` reuses the ordering of an
+    LDLFactor through ``sibling``); it holds no PARDISO handle of its own."""
+
+    def __init__(self, H, h: int):               # noqa: D107 - no LDLFactor.__init__: no handle
+        self._alive = False
+        self.hermitian, self.h = H, h
+        self.n = 2 * h
+        self.shape = (self.n, self.n)
+        self.dtype = np.dtype(float)
+        self.fill, self.memory_bytes = getattr(H, "fill", None), getattr(H, "memory_bytes", None)
+        self.perturbed_pivots = H.perturbed_pivots
+        self.n_negative, self.n_positive = 2 * H.n_negative, 2 * H.n_positive
+
+    @property
+    def inertia(self) -> tuple:
+        return self.n_negative, self.n - self.n_negative - self.n_positive, self.n_positive
+
+    def solve(self, b) -> np.ndarray:
+        b = np.asarray(b, float)
+        z = self.hermitian.solve(b[:self.h] + 1j * b[self.h:])
+        return np.concatenate([z.real, z.imag], axis=0)
+
+    def solve_partnered(self, b) -> np.ndarray:
+        """R⁻¹ [b, J b] for b (2h, k) and J [x; y] = [−y; x] (R commutes with J): k complex
+        solves for 2k right-hand sides, R⁻¹ J b = J R⁻¹ b."""
+        x = self.solve(b)
+        return np.hstack([x, np.concatenate([-x[self.h:], x[:self.h]], axis=0)])
+
+    @contextlib.contextmanager
+    def sibling(self, B):
+        """:meth:`fem.solvers.factor.LDLFactor.sibling` for a real form B on R's pattern (None if
+        B is not one, its pattern differs, or a pivot of the Hermitian sibling was perturbed)."""
+        if not _is_real_form(B, self.h):
+            yield None
+            return
+        with self.hermitian.sibling(_complex_half(B, self.h)) as F:
+            yield None if F is None or not _hermitian_ok(F) else _RealFormFactor(F, self.h)
+
+    def __del__(self):
+        pass
+
+
+def _real_form_order(basis: CyclicBasis, k: int):
+    """Order of harmonic block k's columns in which the block is a real form [[A, B], [−B, A]]
+    (:func:`harmonic_blocks`: cos part, then sin part; the axis columns of k = 1 — x of every axis
+    node, then y — split after each: [cos, x, sin, y]); None for k = 0 and N/2 (real blocks)."""
+    N = basis.order
+    if k == 0 or 2 * k == N:
+        return None
+    in_k = basis.block == k
+    m = int(in_k.sum())
+    n_ax = int(np.isin(basis.node[in_k], basis.axis).sum())
+    n_gen = m - n_ax
+    if n_ax % 2 or n_gen % 2:
+        return None
+    ng, na = n_gen // 2, n_ax // 2
+    return np.concatenate([np.arange(ng), n_gen + np.arange(na), ng + np.arange(ng), n_gen + na + np.arange(na)])
+
+
+def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None, half: bool = False):
     """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ
-    (``keep``: a list that receives (Ψ, Φ))."""
+    (``keep``: a list that receives (Ψ, Φ, whether the Hermitian form was used)). ``half``: i = [i₁, i₂] and b = [b₁, b₂] pair each
+    DOF with its partner, so that K_ii, M_ii are real forms [[A, B], [−B, A]] — then (checked)
+    K_ii is factored as the complex Hermitian A − iB of half the size (:class:`_RealFormFactor`),
+    the constraint modes of b₂ follow from those of b₁ (Ψ₂ = J Ψ₁), and the Sturm count is the
+    doubled inertia of the Hermitian sibling; the matrices returned are the same to round-off."""
     from gyrofem.fem.solvers.eigen import shifted
-    from gyrofem.fem.solvers.factor import LDLFactor
+    from gyrofem.fem.solvers.factor import HermitianLDLFactor
     clock = _Clock(timings)
     clock.start("block_extraction")
     # the couplings to the interface stay sparse (a few entries per interface DOF): products with
@@ -474,9 +571,18 @@ def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
     Kii = shifted(Kii, Mii, 0.0)
     clock.stop()
     with clock("factor"):
-        factor = LDLFactor(Kii)
+        factor = None
+        h = Kii.shape[0] // 2
+        if half and len(b) % 2 == 0 and 2 * h == Kii.shape[0] and _is_real_form(Kii, h) and _is_real_form(Mii, h):
+            H = HermitianLDLFactor(_complex_half(Kii, h))
+            factor = _RealFormFactor(H, h) if _hermitian_ok(H) else None
+        if factor is None:
+            factor = LDLFactor(Kii)
     with clock("constraint_modes"):
-        Psi = -factor.solve(Kib.toarray())               # (n_i, n_b): one block solve
+        if isinstance(factor, _RealFormFactor):
+            Psi = -factor.solve_partnered(Kib[:, :len(b) // 2].toarray())
+        else:
+            Psi = -factor.solve(Kib.toarray())           # (n_i, n_b): one block solve
     with clock("fixed_interface_modes"):
         lam, Phi = _fixed_interface_modes(Kii, Mii, factor, cutoff_hz)
     clock.start("projection_onto_modes")
@@ -504,7 +610,7 @@ def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
     Gh = 0.5 * (Gh - Gh.T)
     clock.stop()
     if keep is not None:
-        keep.append((Psi, Phi))
+        keep.append((Psi, Phi, isinstance(factor, _RealFormFactor)))
     return Kh, Mh, Gh, lam
 
 
@@ -654,21 +760,30 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
     for k in blocks:
         clock.start("block_extraction")
         in_k = np.flatnonzero(basis.block == k)
+        mats_k = [pr[int(k)] for pr in projected]
+        order = _real_form_order(basis, int(k))
+        if order is not None and not np.array_equal(order, np.arange(order.size)):
+            in_k = in_k[order]
+            mats_k = [A[order][:, order] for A in mats_k]
         loc = np.flatnonzero(~col_fixed[in_k])
         cols = in_k[loc]
         is_b = col_iface[cols]
         b_loc, i_loc = np.flatnonzero(is_b), np.flatnonzero(~is_b)
         kept = []
+        # the cos/sin partners: column j of the first half pairs with j + m/2 (same node)
+        h = in_k.size // 2
+        half = order is not None and all(
+            x.size % 2 == 0 and np.array_equal(x[:x.size // 2] + h, x[x.size // 2:]) for x in (loc[i_loc], loc[b_loc]))
         clock.stop()
         per_block = {}
         # the clamped columns dropped by the interior/interface selection itself (indices in block k)
-        Kh, Mh, Gh, lam = _cb_block(*(pr[int(k)] for pr in projected), loc[i_loc], loc[b_loc], cutoff_hz,
-                                    per_block, keep=kept)
+        Kh, Mh, Gh, lam = _cb_block(*mats_k, loc[i_loc], loc[b_loc], cutoff_hz, per_block, keep=kept, half=half)
         for key, vals in per_block.items():
             acc = timings.setdefault(key, [0.0, 0.0, 0.0])
             for j, v in enumerate(vals):
                 acc[j] += v
-        block_timings[int(k)] = dict(per_block, interior_dofs=int(i_loc.size), interface_dofs=int(b_loc.size))
+        block_timings[int(k)] = dict(per_block, interior_dofs=int(i_loc.size), interface_dofs=int(b_loc.size),
+                                     hermitian=bool(kept[0][2]))
         clock.start("reassembly")
         Ks.append(Kh); Ms.append(Mh); Gs.append(Gh)
         Wcols.append(Vb[:, cols[b_loc]].toarray())          # (nb, nb_k): u_B = W u_k,b

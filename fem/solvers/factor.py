@@ -141,19 +141,20 @@ class LDLFactor:
     eigenvalues of A; ``fill`` = entries of L; ``memory_bytes`` = PARDISO's peak memory."""
 
     _MTYPE = -2
+    _DTYPE = np.dtype(np.float64)
 
     def __init__(self, A):
         A = sp.csr_matrix(A)
         if A.shape[0] != A.shape[1]:
-            raise ValueError(f"LDLFactor: matrix must be square, got {A.shape}")
-        if np.iscomplexobj(A.data):
+            raise ValueError(f"{type(self).__name__}: matrix must be square, got {A.shape}")
+        if np.iscomplexobj(A.data) and self._DTYPE.kind != "c":
             raise TypeError("LDLFactor: real matrices only (complex ones use SparseFactor)")
         n = A.shape[0]
         Ut = _upper_with_diagonal(A)
         self.n = n
         self.shape = A.shape
-        self.dtype = np.dtype(float)
-        self._a = np.ascontiguousarray(Ut.data, dtype=np.float64)
+        self.dtype = self._DTYPE
+        self._a = np.ascontiguousarray(Ut.data, dtype=self._DTYPE)
         self._ia = np.ascontiguousarray(Ut.indptr, dtype=np.int32)
         self._ja = np.ascontiguousarray(Ut.indices, dtype=np.int32)
         self._pt = np.zeros(64, dtype=np.int64)
@@ -162,19 +163,24 @@ class LDLFactor:
         ip[0] = 1       # iparm(1): non-default values below
         ip[1] = 2       # (2) METIS nested dissection
         ip[9] = 8       # (10) pivot perturbation 1e-8
-        ip[10] = 1      # (11) symmetric scaling
-        ip[12] = 1      # (13) symmetric weighted matching (both recommended for indefinite matrices)
         ip[17] = -1     # (18) report the number of factor entries
-        ip[20] = 1      # (21) Bunch–Kaufman 1×1 and 2×2 pivots
         ip[34] = 1      # (35) zero-based indices
+        self._pivoting(ip)
         self._fn = _pardiso_function()
         self._alive = True
-        self._call(12, np.zeros((n, 1)), np.zeros((n, 1)))
+        z = np.zeros((n, 1), self._DTYPE)
+        self._call(12, z, z.copy())
         self.n_negative = int(ip[22])
         self.n_positive = int(ip[21])
         self.perturbed_pivots = int(ip[13])
         self.fill = int(ip[17])
         self.memory_bytes = 1024 * int(max(ip[14], ip[15] + ip[16]))
+
+    @staticmethod
+    def _pivoting(ip):
+        ip[10] = 1      # (11) symmetric scaling
+        ip[12] = 1      # (13) symmetric weighted matching (both recommended for indefinite matrices)
+        ip[20] = 1      # (21) Bunch–Kaufman 1×1 and 2×2 pivots
 
     @property
     def inertia(self) -> tuple:
@@ -201,9 +207,9 @@ class LDLFactor:
         if not (np.array_equal(Bt.indptr, self._ia) and np.array_equal(Bt.indices, self._ja)):
             yield None
             return
-        data = np.ascontiguousarray(Bt.data, dtype=np.float64)
+        data = np.ascontiguousarray(Bt.data, dtype=self._DTYPE)
         del Bt
-        z = np.zeros((self.n, 1))
+        z = np.zeros((self.n, 1), self._DTYPE)
         slot = 2 if self.memory_bytes <= LOW_MEMORY_BYTES else 1
         self._call(22, z, z.copy(), mnum=slot, a=data)
         sib = _Sibling(self, slot, data)
@@ -238,10 +244,10 @@ class LDLFactor:
 
     def _solve(self, b, mnum, a):
         b = np.asarray(b)
-        if np.iscomplexobj(b):
+        if np.iscomplexobj(b) and self._DTYPE.kind != "c":
             return self._solve(b.real, mnum, a) + 1j * self._solve(b.imag, mnum, a)
         one = b.ndim == 1
-        B = np.asfortranarray(b.reshape(self.n, -1), dtype=np.float64)
+        B = np.asfortranarray(b.reshape(self.n, -1), dtype=self._DTYPE)
         if B.shape[1] == 0:
             return np.zeros(b.shape)
         X = np.zeros_like(B, order="F")
@@ -252,9 +258,30 @@ class LDLFactor:
         if getattr(self, "_alive", False):
             self._alive = False
             try:
-                self._call(-1, np.zeros(1), np.zeros(1))
+                self._call(-1, np.zeros(1, self._DTYPE), np.zeros(1, self._DTYPE))
             except Exception:       # pragma: no cover - interpreter shutdown
                 pass
+
+
+class HermitianLDLFactor(LDLFactor):
+    """P A Pᵀ = L D Lᴴ of a complex Hermitian sparse A (PARDISO matrix type −4) with 1×1 diagonal
+    pivots only (no Bunch–Kaufman 2×2 pivots, no weighted matching), D real diagonal, so that the
+    inertia of A (Sylvester: that of D) is reported exactly when no pivot was perturbed
+    (``perturbed_pivots`` = 0; otherwise the counts are not a Sturm count: factor the real form).
+    Measured: with 2×2 pivots PARDISO reports no inertia for type −4 (iparm(22), iparm(23) stay
+    0); with 1×1 pivots, on the default base's k = 2 harmonic block (24,840 complex DOFs) the counts
+    of K_ii − λ M_ii at λ/λ_c = 0.25, 1, 4 were 0, 2, 9 — half those of the real 2n form
+    [[Re, Im], [−Im, Re]] (0, 4, 18), whose every eigenvalue is doubled. ``solve``, ``sibling``,
+    ``inertia``, ``fill``, ``memory_bytes`` as in :class:`LDLFactor` (complex right-hand sides)."""
+
+    _MTYPE = -4
+    _DTYPE = np.dtype(np.complex128)
+
+    @staticmethod
+    def _pivoting(ip):
+        ip[10] = 0      # (11) no scaling
+        ip[12] = 0      # (13) no weighted matching (it brings 2×2 pivots)
+        ip[20] = 0      # (21) 1×1 diagonal pivots (perturbed when tiny: see perturbed_pivots)
 
 
 class _Sibling:

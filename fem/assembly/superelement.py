@@ -60,7 +60,8 @@ import scipy.sparse as sp
 from gyrofem.fem.errors import GyrofemInputError
 from gyrofem.fem.solvers.factor import LDLFactor
 
-#: format of the cached generation-pass files (bump when the content or its meaning changes)
+#: format of the cached generation-pass files (bump when the stored arrays or their meaning
+#: change); a change of the code that computes them reaches the key by itself (:func:`_code_digest`)
 CACHE_VERSION = 3
 
 

@@ -238,7 +238,7 @@ def harmonic_block(A: sp.spmatrix, basis: CyclicBasis, k: int) -> sp.csr_matrix:
     return harmonic_blocks(A, basis, (k,))[k]
 
 
-def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None) -> dict:
+def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None, *, lazy: bool = False):
     """{k: V_kᵀ A V_k} for a matrix A commuting with the symmetry (K, M or the skew G), without the
     n × n products: with w_q = N^-½ Σ_l e^{iklα} b_{q,l} and the invariance b_{p,j}ᵀ A b_{q,l} =
     b_{p,0}ᵀ A b_{q,l−j},
@@ -249,7 +249,9 @@ def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None) -> dict:
     :func:`sector_elements` alone). In the real cos/sin basis of
     :func:`cyclic_basis` the block is Re H (k = 0, N/2) or [[Re H, Im H], [−Im H, Re H]] (cos and
     sin parts: from w_{−k}ᵀ A w_k = 0, c_pᵀAc_q = s_pᵀAs_q and c_pᵀAs_q = −s_pᵀAc_q); rows and columns
-    of nodes on the axis are added by direct products with their few basis columns."""
+    of nodes on the axis are added by direct products with their few basis columns. ``lazy``:
+    return the function k ↦ V_kᵀ A V_k instead (the shared sector coupling computed once; one
+    block in memory at a time)."""
     N = basis.order
     orbits = basis.orbits
     n_orb = len(orbits)
@@ -271,10 +273,10 @@ def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None) -> dict:
     j = np.arange(ng * N)
     cj, mj = np.divmod(j, N)
     AT = A.T.tocsr()
-    out = {}
-    for k in (range(N // 2 + 1) if ks is None else ks):
-        out[k] = _one_block(A, AT, basis, int(k), X, j, cj, mj, alpha, ng)
-    return out
+    ks = range(N // 2 + 1) if ks is None else ks
+    if lazy:
+        return lambda k: _one_block(A, AT, basis, int(k), X, j, cj, mj, alpha, ng)
+    return {k: _one_block(A, AT, basis, int(k), X, j, cj, mj, alpha, ng) for k in ks}
 
 
 def _one_block(A, AT, basis, k, X, j, cj, mj, alpha, ng):
@@ -757,11 +759,13 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
     Wcols, lams, harms, rec = [], [], [], []
     blocks = np.unique(basis.block)
     with clock("harmonic_projection"):
-        projected = [harmonic_blocks(A, basis, [int(k) for k in blocks]) for A in (K, M, G)]
+        # one harmonic block of K, M, G in memory at a time, not all fifteen (the peak)
+        projectors = [harmonic_blocks(A, basis, lazy=True) for A in (K, M, G)]
     for k in blocks:
+        with clock("harmonic_projection"):
+            mats_k = [project(int(k)) for project in projectors]
         clock.start("block_extraction")
         in_k = np.flatnonzero(basis.block == k)
-        mats_k = [pr[int(k)] for pr in projected]
         order = _real_form_order(basis, int(k))
         if order is not None and not np.array_equal(order, np.arange(order.size)):
             in_k = in_k[order]
@@ -779,6 +783,7 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
         per_block = {}
         # the clamped columns dropped by the interior/interface selection itself (indices in block k)
         Kh, Mh, Gh, lam = _cb_block(*mats_k, loc[i_loc], loc[b_loc], cutoff_hz, per_block, keep=kept, half=half)
+        del mats_k
         for key, vals in per_block.items():
             acc = timings.setdefault(key, [0.0, 0.0, 0.0])
             for j, v in enumerate(vals):

@@ -637,8 +637,8 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
     read, identical to the whole part's — and checks the rotation on sampled element matrices
     (:func:`element_equivariance`); a part without symmetry is assembled whole. On the default
     base this took the element assembly from 36.6 s wall (30 s of it system time: first-touch page
-    faults of the whole part's triplets) to 3.2 s, and the pass's peak from 3.4 to 2.8 GB, with
-    the cached content the same bit for bit (bench/superelement.py). ``symmetry``: True
+    faults of the whole part's triplets; idle) to 1.3–4.2 s (loaded), with the cached content the
+    same bit for bit (bench/superelement.py). ``symmetry``: True
     (detect), False (direct reduction) or a precomputed (N, P) of :func:`symmetry_order`.
 
     BLAS runs on one thread: OpenBLAS splits its dense products differently for each thread

@@ -177,7 +177,8 @@ def _print(rec):
     for k, b in (rec["blocks"] or {}).items():
         parts = ", ".join(f"{n} {v[2]:.2f}" for n, v in b.items() if isinstance(v, list))
         form = "complex Hermitian LDLᴴ" if b.get("hermitian") else "real LDLᵀ"
-        print(f"  k = {k}: {b['interior_dofs']} interior + {b['interface_dofs']} interface DOFs ({form}); user s: {parts}")
+        print(f"  k = {k}: {b['interior_dofs']} interior + {b['interface_dofs']} interface DOFs ({form}); "
+              f"user s: {parts}")
     for k, f in (rec.get("floor") or {}).items():
         for name, g in (("LDLT", f), ("LDLH", f.get("hermitian"))):
             if g is None:

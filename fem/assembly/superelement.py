@@ -42,6 +42,9 @@ one node per orbit enter the blocks, so only the elements touching those nodes (
 sector) are assembled. The symmetry is detected from the mesh (points and elements mapped onto
 themselves) and checked on the element matrices (Q A_e Qᵀ = A_Qe on sampled elements) or on
 given assembled matrices (‖QK − KQ‖ on random vectors); a part without it is reduced directly.
+A cos/sin block 0 < k < N/2 is the real form [[A, B], [−B, A]] of the Hermitian A − iB (every
+eigenvalue twice); its K_ii is factored as that Hermitian matrix of half the size
+(:class:`_RealFormFactor`), the Sturm count is twice its inertia.
 """
 from __future__ import annotations
 
@@ -488,9 +491,10 @@ class _RealFormFactor(LDLFactor):
 
     R [u; v] = b  ⟺  H (u + iv) = b_1 + i b_2, so ``solve`` is one complex solve of half the size;
     every eigenvalue of R is one of H, twice (``inertia`` doubled). Why: the cos/sin harmonic
-    blocks 0 < k < N/2 are real forms; on the default base's k = 2 block (measured with
-    PARDISO on one thread, shared machine; bench/superelement.py ``--floor`` repeats it) the LDLᴴ took 2.9 s user against 5.0 s for the real LDLᵀ, 301 against 501 MB,
-    the constraint modes 1.0 against 2.4 s, single solves the same (0.052 against 0.056 s). A
+    blocks 0 < k < N/2 are real forms; on the default base's k = 2 block (PARDISO on one thread,
+    shared machine; bench/superelement.py ``--floor`` repeats it) the LDLᴴ took 2.9 s user
+    against 5.0 s for the real LDLᵀ, 301 against 501 MB, the constraint modes 1.0 against 2.4 s,
+    single solves the same (0.052 against 0.056 s). A
     subclass of LDLFactor in name only (``fem.solvers.eigen.sturm_count`` reuses the ordering of an
     LDLFactor through ``sibling``); it holds no PARDISO handle of its own."""
 
@@ -552,8 +556,8 @@ def _real_form_order(basis: CyclicBasis, k: int):
 
 def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None, half: bool = False):
     """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ
-    (``keep``: a list that receives (Ψ, Φ, whether the Hermitian form was used)). ``half``: i = [i₁, i₂] and b = [b₁, b₂] pair each
-    DOF with its partner, so that K_ii, M_ii are real forms [[A, B], [−B, A]] — then (checked)
+    (``keep``: a list that receives (Ψ, Φ, whether the Hermitian form was used)). ``half``:
+    i = [i₁, i₂] and b = [b₁, b₂] pair each DOF with its partner, so that K_ii, M_ii are real forms [[A, B], [−B, A]] — then (checked)
     K_ii is factored as the complex Hermitian A − iB of half the size (:class:`_RealFormFactor`),
     the constraint modes of b₂ follow from those of b₁ (Ψ₂ = J Ψ₁), and the Sturm count is the
     doubled inertia of the Hermitian sibling; the matrices returned are the same to round-off."""

@@ -474,11 +474,16 @@ def _complex_half(R, h: int) -> sp.csr_matrix:
     return C
 
 
-def _is_real_form(R, h: int, tol: float = 1e-13) -> bool:
-    """‖R_22 − R_11‖, ‖R_21 + R_12‖ ≤ tol·‖R‖ (max norms): R = [[A, B], [−B, A]]."""
+def _is_real_form(R, h: int, hc: int | None = None, tol: float = 1e-13) -> bool:
+    """‖R_22 − R_11‖, ‖R_21 + R_12‖ ≤ tol·‖R‖ (max norms): R = [[A, B], [−B, A]] with the row
+    halves at h and the column halves at ``hc`` (default h)."""
+    hc = h if hc is None else hc
     R = sp.csr_matrix(R)
-    scale = abs(R).max()
-    return bool(abs(R[h:, h:] - R[:h, :h]).max() <= tol * scale and abs(R[h:, :h] + R[:h, h:]).max() <= tol * scale)
+    if R.shape != (2 * h, 2 * hc):
+        return False
+    scale = abs(R).max() if R.nnz else 0.0
+    return bool(abs(R[h:, hc:] - R[:h, :hc]).max() <= tol * scale
+                and abs(R[h:, :hc] + R[:h, hc:]).max() <= tol * scale)
 
 
 def _hermitian_ok(F) -> bool:
@@ -494,9 +499,9 @@ class _RealFormFactor(LDLFactor):
     blocks 0 < k < N/2 are real forms; on the default base's k = 2 block (PARDISO on one thread,
     shared machine; bench/superelement.py ``--floor`` repeats it) the LDLᴴ took 2.9 s user
     against 5.0 s for the real LDLᵀ, 301 against 501 MB, the constraint modes 1.0 against 2.4 s,
-    single solves the same (0.052 against 0.056 s). A
-    subclass of LDLFactor in name only (``fem.solvers.eigen.sturm_count`` reuses the ordering of an
-    LDLFactor through ``sibling``); it holds no PARDISO handle of its own."""
+    single solves the same (0.052 against 0.056 s). A subclass of LDLFactor in name only
+    (``fem.solvers.eigen.sturm_count`` reuses the ordering of an LDLFactor through ``sibling``);
+    it holds no PARDISO handle of its own."""
 
     def __init__(self, H, h: int):               # noqa: D107 - no LDLFactor.__init__: no handle
         self._alive = False
@@ -557,10 +562,11 @@ def _real_form_order(basis: CyclicBasis, k: int):
 def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None, half: bool = False):
     """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ
     (``keep``: a list that receives (Ψ, Φ, whether the Hermitian form was used)). ``half``:
-    i = [i₁, i₂] and b = [b₁, b₂] pair each DOF with its partner, so that K_ii, M_ii are real forms [[A, B], [−B, A]] — then (checked)
-    K_ii is factored as the complex Hermitian A − iB of half the size (:class:`_RealFormFactor`),
-    the constraint modes of b₂ follow from those of b₁ (Ψ₂ = J Ψ₁), and the Sturm count is the
-    doubled inertia of the Hermitian sibling; the matrices returned are the same to round-off."""
+    i = [i₁, i₂] and b = [b₁, b₂] pair each DOF with its partner, so that K_ii, M_ii and K_ib are
+    real forms [[A, B], [−B, A]] — then (checked) K_ii is factored as the complex Hermitian A − iB
+    of half the size (:class:`_RealFormFactor`), the constraint modes of b₂ follow from those of
+    b₁ (Ψ₂ = J Ψ₁), and the Sturm count is the doubled inertia of the Hermitian sibling; the
+    matrices returned are the same to round-off."""
     from gyrofem.fem.solvers.eigen import shifted
     from gyrofem.fem.solvers.factor import HermitianLDLFactor
     clock = _Clock(timings)
@@ -580,7 +586,8 @@ def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None, half: bool = Fa
     with clock("factor"):
         factor = None
         h = Kii.shape[0] // 2
-        if half and len(b) % 2 == 0 and 2 * h == Kii.shape[0] and _is_real_form(Kii, h) and _is_real_form(Mii, h):
+        if (half and len(b) % 2 == 0 and _is_real_form(Kii, h) and _is_real_form(Mii, h)
+                and _is_real_form(Kib, h, len(b) // 2)):
             H = HermitianLDLFactor(_complex_half(Kii, h))
             factor = _RealFormFactor(H, h) if _hermitian_ok(H) else None
         if factor is None:

@@ -12,6 +12,8 @@
   ``tests/test_solvers.py``), factors in a fraction of SuperLU's memory and time on these
   matrices (bench/eigen.py), and is maintained by Intel; the MUMPS wheels on PyPI stop at NumPy 1
   and scikit-sparse's CHOLMOD has no indefinite factorization (no inertia).
+* :class:`HermitianLDLFactor` — P A Pᵀ = L D Lᴴ of a complex Hermitian A (PARDISO type −4, 1×1
+  pivots so that it reports the inertia; the cyclic superelement's cos/sin harmonic blocks).
 * :class:`LUFactor` / :class:`ComplexLUFactor` — SuperLU in a nested-dissection order
   (:mod:`fem.solvers.ordering`) for matrices that are not symmetric (rotating or
   velocity-feedback operators, complex harmonic matrices with gyroscopic terms).

@@ -37,12 +37,18 @@ with the rotated-frame component vectors b_{j,c} = R^j e_c gives
 (nodes on the axis: their z component is in H_0, x and y in H_1). With V = [V_0 … V_⌊N/2⌋]
 orthogonal, VᵀKV is block diagonal, so each block is reduced on its own (an n/N- or
 2n/N-DOF 3-D problem instead of the n-DOF one) and the superelement is reassembled exactly:
-S = Σ_k W_k S_k W_kᵀ with W_k the interface rows of V_k (and likewise M̂, Ĝ). The symmetry is
-detected from the mesh (points and elements mapped onto themselves) and checked on the
-assembled matrices (‖QK − KQ‖ on random vectors); a part without it is reduced directly.
+S = Σ_k W_k S_k W_kᵀ with W_k the interface rows of V_k (and likewise M̂, Ĝ). Only the rows of
+one node per orbit enter the blocks, so only the elements touching those nodes (about one
+sector) are assembled. The symmetry is detected from the mesh (points and elements mapped onto
+themselves) and checked on the element matrices (Q A_e Qᵀ = A_Qe on sampled elements) or on
+given assembled matrices (‖QK − KQ‖ on random vectors); a part without it is reduced directly.
+A cos/sin block 0 < k < N/2 is the real form [[A, B], [−B, A]] of the Hermitian A − iB (every
+eigenvalue twice); its K_ii is factored as that Hermitian matrix of half the size
+(:class:`_RealFormFactor`), the Sturm count is twice its inertia.
 """
 from __future__ import annotations
 
+import ast
 import contextlib
 import hashlib
 import math
@@ -55,8 +61,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from gyrofem.fem.errors import GyrofemInputError
+from gyrofem.fem.solvers.factor import LDLFactor
 
-#: format of the cached generation-pass files (bump when the content or its meaning changes)
+#: format of the cached generation-pass files (bump when the stored arrays or their meaning
+#: change); a change of the code that computes them reaches the key by itself (:func:`_code_digest`)
 CACHE_VERSION = 3
 
 
@@ -233,17 +241,20 @@ def harmonic_block(A: sp.spmatrix, basis: CyclicBasis, k: int) -> sp.csr_matrix:
     return harmonic_blocks(A, basis, (k,))[k]
 
 
-def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None) -> dict:
+def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None, *, lazy: bool = False):
     """{k: V_kᵀ A V_k} for a matrix A commuting with the symmetry (K, M or the skew G), without the
     n × n products: with w_q = N^-½ Σ_l e^{iklα} b_{q,l} and the invariance b_{p,j}ᵀ A b_{q,l} =
     b_{p,0}ᵀ A b_{q,l−j},
 
         H_k[(d,p),(c,q)] = w_pᴴ A w_q = Σ_m e^{ikmα} (A_{a_p0, a_qm} R^m)_{dc}
 
-    needs only the rows of one node per orbit (1/N of A). In the real cos/sin basis of
+    needs only the rows of one node per orbit (1/N of A; A may be assembled from the elements of
+    :func:`sector_elements` alone). In the real cos/sin basis of
     :func:`cyclic_basis` the block is Re H (k = 0, N/2) or [[Re H, Im H], [−Im H, Re H]] (cos and
     sin parts: from w_{−k}ᵀ A w_k = 0, c_pᵀAc_q = s_pᵀAs_q and c_pᵀAs_q = −s_pᵀAc_q); rows and columns
-    of nodes on the axis are added by direct products with their few basis columns."""
+    of nodes on the axis are added by direct products with their few basis columns. ``lazy``:
+    return the function k ↦ V_kᵀ A V_k instead (the shared sector coupling computed once; one
+    block in memory at a time)."""
     N = basis.order
     orbits = basis.orbits
     n_orb = len(orbits)
@@ -265,10 +276,10 @@ def harmonic_blocks(A: sp.spmatrix, basis: CyclicBasis, ks=None) -> dict:
     j = np.arange(ng * N)
     cj, mj = np.divmod(j, N)
     AT = A.T.tocsr()
-    out = {}
-    for k in (range(N // 2 + 1) if ks is None else ks):
-        out[k] = _one_block(A, AT, basis, int(k), X, j, cj, mj, alpha, ng)
-    return out
+    ks = range(N // 2 + 1) if ks is None else ks
+    if lazy:
+        return lambda k: _one_block(A, AT, basis, int(k), X, j, cj, mj, alpha, ng)
+    return {k: _one_block(A, AT, basis, int(k), X, j, cj, mj, alpha, ng) for k in ks}
 
 
 def _one_block(A, AT, basis, k, X, j, cj, mj, alpha, ng):
@@ -298,9 +309,8 @@ def _one_block(A, AT, basis, k, X, j, cj, mj, alpha, ng):
     return H.tocsr()
 
 
-def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
-    """max over 3 random vectors of ‖Q A x − A Q x‖ / ‖A x‖ for the symmetry operator Q."""
-    rng = np.random.default_rng(0) if rng is None else rng
+def _symmetry_operator(P: np.ndarray, N: int):
+    """x ↦ Q x, the rotation by 2π/N of a 3-DOF-per-node field: (Q x)[P[a]] = R x[a]."""
     R = _rotation(2 * math.pi / N)
     n_nodes = P.size
 
@@ -309,11 +319,65 @@ def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
         y.reshape(n_nodes, 3)[P] = x.reshape(n_nodes, 3) @ R.T
         return y
 
+    return Q
+
+
+def commutes(A: sp.spmatrix, P: np.ndarray, N: int, rng=None) -> float:
+    """max over 3 random vectors of ‖Q A x − A Q x‖ / ‖A x‖ for the symmetry operator Q."""
+    rng = np.random.default_rng(0) if rng is None else rng
+    Q = _symmetry_operator(P, N)
     worst = 0.0
     for _ in range(3):
-        x = rng.standard_normal(3 * n_nodes)
+        x = rng.standard_normal(3 * P.size)
         ax = A @ x
         worst = max(worst, float(np.linalg.norm(Q(ax) - A @ Q(x)) / np.linalg.norm(ax)))
+    return worst
+
+
+def sector_elements(elements: np.ndarray, basis: CyclicBasis) -> np.ndarray:
+    """Indices of the elements that touch the first node a_p0 of an orbit or a node on the axis:
+    the only elements :func:`harmonic_blocks` needs (the rows of one node per orbit, and the rows
+    and columns of the axis nodes). An entry A[r, c] of an assembled matrix is the sum over the
+    elements holding both r and c, so the matrices of these elements alone equal the whole
+    part's in those rows and columns (bit for bit: the same contributions, summed in the same
+    element order). On the default 8-fold base: 17 % of the elements (one sector and its
+    neighbours' first layer)."""
+    elements = np.asarray(elements, np.int64)
+    n_nodes = int(max(elements.max() + 1, basis.orbits.max(initial=-1) + 1, basis.axis.max(initial=-1) + 1))
+    needed = np.zeros(n_nodes, bool)
+    needed[basis.orbits[:, 0]] = True
+    needed[basis.axis] = True
+    return np.flatnonzero(needed[elements].any(axis=1))
+
+
+def element_equivariance(points, elements, material, P: np.ndarray, N: int, n_sample: int = 16) -> float:
+    """Frame check of the element matrices under the symmetry: max over ``n_sample`` elements e
+    (evenly spread through the list) and 3 random vectors of ‖A_e' Q x − Q A_e x‖ / ‖A_e x‖, A = K, M
+    and G assembled from e alone and from e' = the mesh's element on the rotated node set P[e]
+    (A_e' = Q A_e Qᵀ exactly when the material is isotropic about z and the element kernel frame
+    indifferent). With the mesh's invariance (:func:`rotation_permutation`: the element node sets
+    map onto each other) this is what makes the assembled K, M, G commute with Q, checked without
+    assembling the whole part (:func:`commutes` checks the assembled matrices themselves). inf if
+    an image element is missing."""
+    from gyrofem.fem.elements.solid import assemble_solid
+    points = np.asarray(points, float)
+    elements = np.asarray(elements, np.int64)
+    E = len(elements)
+    idx = np.unique(np.linspace(0, E - 1, min(n_sample, E)).round().astype(np.int64))
+    where = {np.sort(row).tobytes(): j for j, row in enumerate(elements)}
+    img = [where.get(np.sort(P[elements[e]]).tobytes()) for e in idx]
+    if any(j is None for j in img):
+        return math.inf
+    A = assemble_solid(points, elements[idx], material, None)
+    B = assemble_solid(points, elements[np.asarray(img, np.int64)], material, None)
+    Q = _symmetry_operator(P, N)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for a, b in ((A.K, B.K), (A.M, B.M), (A.G, B.G)):
+        for _ in range(3):
+            x = rng.standard_normal(3 * P.size)
+            ax = a @ x
+            worst = max(worst, float(np.linalg.norm(b @ Q(x) - Q(ax)) / np.linalg.norm(ax)))
     return worst
 
 
@@ -397,11 +461,114 @@ def _partition(A, i, b):
     return take(0, 0), take(0, 1).tocsc(), take(1, 1).toarray(), take(1, 0)
 
 
-def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
+def _complex_half(R, h: int) -> sp.csr_matrix:
+    """A − iB of a real form R = [[A, B], [−B, A]] (2h × 2h, sparse), on the pattern of R's first
+    h rows (entries (r, c) and (r, c + h) merged, explicit zeros kept: two real forms with one
+    pattern give one pattern, as :meth:`fem.solvers.factor.LDLFactor.sibling` needs)."""
+    R = sp.csr_matrix(R)
+    top = R[:h].tocoo()
+    upper = top.col >= h
+    vals = np.where(upper, -1j * top.data, top.data)
+    C = sp.csr_matrix((vals, (top.row, np.where(upper, top.col - h, top.col))), shape=(h, h))
+    C.sum_duplicates()
+    return C
+
+
+def _is_real_form(R, h: int, hc: int | None = None, tol: float = 1e-13) -> bool:
+    """‖R_22 − R_11‖, ‖R_21 + R_12‖ ≤ tol·‖R‖ (max norms): R = [[A, B], [−B, A]] with the row
+    halves at h and the column halves at ``hc`` (default h)."""
+    hc = h if hc is None else hc
+    R = sp.csr_matrix(R)
+    if R.shape != (2 * h, 2 * hc):
+        return False
+    scale = abs(R).max() if R.nnz else 0.0
+    return bool(abs(R[h:, hc:] - R[:h, :hc]).max() <= tol * scale
+                and abs(R[h:, :hc] + R[:h, hc:]).max() <= tol * scale)
+
+
+def _hermitian_ok(F) -> bool:
+    return F.perturbed_pivots == 0
+
+
+class _RealFormFactor(LDLFactor):
+    """The factorization of a real form R = [[A, B], [−B, A]] (2h DOFs) through the complex
+    Hermitian LDLᴴ of H = A − iB (h DOFs, :class:`fem.solvers.factor.HermitianLDLFactor`).
+
+    R [u; v] = b  ⟺  H (u + iv) = b_1 + i b_2, so ``solve`` is one complex solve of half the size;
+    every eigenvalue of R is one of H, twice (``inertia`` doubled). Why: the cos/sin harmonic
+    blocks 0 < k < N/2 are real forms; on the default base's k = 2 block (PARDISO on one thread,
+    shared machine; bench/superelement.py ``--floor`` repeats it) the LDLᴴ took 2.9 s user
+    against 5.0 s for the real LDLᵀ, 301 against 501 MB, the constraint modes 1.0 against 2.4 s,
+    single solves the same (0.052 against 0.056 s). A subclass of LDLFactor in name only
+    (``fem.solvers.eigen.sturm_count`` reuses the ordering of an LDLFactor through ``sibling``);
+    it holds no PARDISO handle of its own."""
+
+    def __init__(self, H, h: int):               # noqa: D107 - no LDLFactor.__init__: no handle
+        self._alive = False
+        self.hermitian, self.h = H, h
+        self.n = 2 * h
+        self.shape = (self.n, self.n)
+        self.dtype = np.dtype(float)
+        self.fill, self.memory_bytes = getattr(H, "fill", None), getattr(H, "memory_bytes", None)
+        self.perturbed_pivots = H.perturbed_pivots
+        self.n_negative, self.n_positive = 2 * H.n_negative, 2 * H.n_positive
+
+    @property
+    def inertia(self) -> tuple:
+        return self.n_negative, self.n - self.n_negative - self.n_positive, self.n_positive
+
+    def solve(self, b) -> np.ndarray:
+        b = np.asarray(b, float)
+        z = self.hermitian.solve(b[:self.h] + 1j * b[self.h:])
+        return np.concatenate([z.real, z.imag], axis=0)
+
+    def solve_partnered(self, b) -> np.ndarray:
+        """R⁻¹ [b, J b] for b (2h, k) and J [x; y] = [−y; x] (R commutes with J): k complex
+        solves for 2k right-hand sides, R⁻¹ J b = J R⁻¹ b."""
+        x = self.solve(b)
+        return np.hstack([x, np.concatenate([-x[self.h:], x[:self.h]], axis=0)])
+
+    @contextlib.contextmanager
+    def sibling(self, B):
+        """:meth:`fem.solvers.factor.LDLFactor.sibling` for a real form B on R's pattern (None if
+        B is not one, its pattern differs, or a pivot of the Hermitian sibling was perturbed)."""
+        if not _is_real_form(B, self.h):
+            yield None
+            return
+        with self.hermitian.sibling(_complex_half(B, self.h)) as F:
+            yield None if F is None or not _hermitian_ok(F) else _RealFormFactor(F, self.h)
+
+    def __del__(self):
+        pass
+
+
+def _real_form_order(basis: CyclicBasis, k: int):
+    """Order of harmonic block k's columns in which the block is a real form [[A, B], [−B, A]]
+    (:func:`harmonic_blocks`: cos part, then sin part; the axis columns of k = 1 — x of every axis
+    node, then y — split after each: [cos, x, sin, y]); None for k = 0 and N/2 (real blocks)."""
+    N = basis.order
+    if k == 0 or 2 * k == N:
+        return None
+    in_k = basis.block == k
+    m = int(in_k.sum())
+    n_ax = int(np.isin(basis.node[in_k], basis.axis).sum())
+    n_gen = m - n_ax
+    if n_ax % 2 or n_gen % 2:
+        return None
+    ng, na = n_gen // 2, n_ax // 2
+    return np.concatenate([np.arange(ng), n_gen + np.arange(na), ng + np.arange(ng), n_gen + na + np.arange(na)])
+
+
+def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None, half: bool = False):
     """Craig–Bampton of one (block of a) part: dense K̂, M̂, Ĝ on [b, η] and the kept λ
-    (``keep``: a list that receives (Ψ, Φ))."""
+    (``keep``: a list that receives (Ψ, Φ, whether the Hermitian form was used)). ``half``:
+    i = [i₁, i₂] and b = [b₁, b₂] pair each DOF with its partner, so that K_ii, M_ii and K_ib are
+    real forms [[A, B], [−B, A]] — then (checked) K_ii is factored as the complex Hermitian A − iB
+    of half the size (:class:`_RealFormFactor`), the constraint modes of b₂ follow from those of
+    b₁ (Ψ₂ = J Ψ₁), and the Sturm count is the doubled inertia of the Hermitian sibling; the
+    matrices returned are the same to round-off."""
     from gyrofem.fem.solvers.eigen import shifted
-    from gyrofem.fem.solvers.factor import LDLFactor
+    from gyrofem.fem.solvers.factor import HermitianLDLFactor
     clock = _Clock(timings)
     clock.start("block_extraction")
     # the couplings to the interface stay sparse (a few entries per interface DOF): products with
@@ -417,9 +584,19 @@ def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
     Kii = shifted(Kii, Mii, 0.0)
     clock.stop()
     with clock("factor"):
-        factor = LDLFactor(Kii)
+        factor = None
+        h = Kii.shape[0] // 2
+        if (half and len(b) % 2 == 0 and _is_real_form(Kii, h) and _is_real_form(Mii, h)
+                and _is_real_form(Kib, h, len(b) // 2)):
+            H = HermitianLDLFactor(_complex_half(Kii, h))
+            factor = _RealFormFactor(H, h) if _hermitian_ok(H) else None
+        if factor is None:
+            factor = LDLFactor(Kii)
     with clock("constraint_modes"):
-        Psi = -factor.solve(Kib.toarray())               # (n_i, n_b): one block solve
+        if isinstance(factor, _RealFormFactor):
+            Psi = -factor.solve_partnered(Kib[:, :len(b) // 2].toarray())
+        else:
+            Psi = -factor.solve(Kib.toarray())           # (n_i, n_b): one block solve
     with clock("fixed_interface_modes"):
         lam, Phi = _fixed_interface_modes(Kii, Mii, factor, cutoff_hz)
     clock.start("projection_onto_modes")
@@ -447,7 +624,7 @@ def _cb_block(K, M, G, i, b, cutoff_hz, timings=None, keep=None):
     Gh = 0.5 * (Gh - Gh.T)
     clock.stop()
     if keep is not None:
-        keep.append((Psi, Phi))
+        keep.append((Psi, Phi, isinstance(factor, _RealFormFactor)))
     return Kh, Mh, Gh, lam
 
 
@@ -466,8 +643,14 @@ def generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz
 
     ``interface_nodes``: node indices shared with the rest of the model (all 3 DOFs);
     ``fixed_nodes``: clamped nodes; ``mats``: the part's assembled :class:`fem.elements.solid.SolidMatrices`
-    (assembled here if None); ``symmetry``: True (detect), False (direct reduction) or a
-    precomputed (N, P) of :func:`symmetry_order`.
+    (its symmetry then checked on them, :func:`commutes`); if None, a symmetric part assembles
+    only the elements of :func:`sector_elements` — about one sector: the rows the harmonic blocks
+    read, identical to the whole part's — and checks the rotation on sampled element matrices
+    (:func:`element_equivariance`); a part without symmetry is assembled whole. On the default
+    base this took the element assembly from 36.6 s wall (30 s of it system time: first-touch page
+    faults of the whole part's triplets; idle) to 1.3–4.2 s (loaded), with the cached content the
+    same bit for bit (bench/superelement.py). ``symmetry``: True
+    (detect), False (direct reduction) or a precomputed (N, P) of :func:`symmetry_order`.
 
     BLAS runs on one thread: OpenBLAS splits its dense products differently for each thread
     count, and the cached content is the same bit for bit on any machine setting (measured on
@@ -534,28 +717,42 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
     fixed = np.unique(np.asarray(fixed_nodes, np.int64))
     if np.intersect1d(iface, fixed).size:
         raise GyrofemInputError("superelement: a node is both on the interface and clamped")
-    if mats is None:
-        with clock("element_assembly"):
-            mats = assemble_solid(points, elements, material, None)
-    clock.start("symmetry")
-    K, M, G = mats.K.tocsr(), mats.M.tocsr(), mats.G.tocsr()
     n_nodes = len(points)
     dof = lambda nodes: (3 * nodes[:, None] + np.arange(3)).ravel()  # noqa: E731
     b_phys = dof(iface)
+    clock.start("symmetry")
     if isinstance(symmetry, tuple):
         N, P = symmetry
     else:
         N, P = symmetry_order(points, elements) if symmetry else (1, None)
-    if N > 1:
-        err = max(commutes(K, P, N), commutes(M, P, N), commutes(G, P, N))
-        if err > 1e-9:
-            N, P = 1, None
     if N > 1:
         on_iface = np.zeros(n_nodes, bool); on_iface[iface] = True
         on_fixed = np.zeros(n_nodes, bool); on_fixed[fixed] = True
         if not (np.array_equal(on_iface[P], on_iface) and np.array_equal(on_fixed[P], on_fixed)):
             N, P = 1, None
     clock.stop()
+    basis = None
+    if N > 1:
+        with clock("cyclic_basis"):
+            on_axis = np.hypot(points[:, 0], points[:, 1]) <= _axis_tol(points)
+            basis = cyclic_basis(n_nodes, P, N, on_axis)
+    if N > 1 and mats is None:
+        # per-sector assembly: only the elements whose rows the harmonic blocks read
+        # (sector_elements), the whole part's values in those rows; the symmetry of the matrices
+        # checked on the element level (element_equivariance) instead of on the assembled part
+        with clock("element_assembly"):
+            mats = assemble_solid(points, elements[sector_elements(elements, basis)], material, None)
+        with clock("symmetry"):
+            if element_equivariance(points, elements, material, P, N) > 1e-9:
+                N, P, basis, mats = 1, None, None, None
+    elif N > 1:
+        with clock("symmetry"):
+            if max(commutes(mats.K, P, N), commutes(mats.M, P, N), commutes(mats.G, P, N)) > 1e-9:
+                N, P, basis = 1, None, None
+    if mats is None:
+        with clock("element_assembly"):
+            mats = assemble_solid(points, elements, material, None)
+    K, M, G = mats.K.tocsr(), mats.M.tocsr(), mats.G.tocsr()
     if N == 1:
         Kh, Mh, Gh, lam = craig_bampton_dense(K, M, G, b_phys, dof(fixed), cutoff_hz)
         harm = np.zeros(lam.size, np.int64)
@@ -563,8 +760,6 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
                           float(cutoff_hz), 1, {"generation_s": time.perf_counter() - t0, "blocks": 1})
         return se
     clock.start("cyclic_basis")
-    on_axis = np.hypot(points[:, 0], points[:, 1]) <= _axis_tol(points)
-    basis = cyclic_basis(n_nodes, P, N, on_axis)
     V = basis.V
     col_iface = np.isin(basis.node, iface)
     col_fixed = np.isin(basis.node, fixed)
@@ -575,25 +770,37 @@ def _generate(points, elements, material, interface_nodes, fixed_nodes, cutoff_h
     Wcols, lams, harms, rec = [], [], [], []
     blocks = np.unique(basis.block)
     with clock("harmonic_projection"):
-        projected = [harmonic_blocks(A, basis, [int(k) for k in blocks]) for A in (K, M, G)]
+        # one harmonic block of K, M, G in memory at a time, not all fifteen (the peak)
+        projectors = [harmonic_blocks(A, basis, lazy=True) for A in (K, M, G)]
     for k in blocks:
+        with clock("harmonic_projection"):
+            mats_k = [project(int(k)) for project in projectors]
         clock.start("block_extraction")
         in_k = np.flatnonzero(basis.block == k)
+        order = _real_form_order(basis, int(k))
+        if order is not None and not np.array_equal(order, np.arange(order.size)):
+            in_k = in_k[order]
+            mats_k = [A[order][:, order] for A in mats_k]
         loc = np.flatnonzero(~col_fixed[in_k])
         cols = in_k[loc]
         is_b = col_iface[cols]
         b_loc, i_loc = np.flatnonzero(is_b), np.flatnonzero(~is_b)
         kept = []
+        # the cos/sin partners: column j of the first half pairs with j + m/2 (same node)
+        h = in_k.size // 2
+        half = order is not None and all(
+            x.size % 2 == 0 and np.array_equal(x[:x.size // 2] + h, x[x.size // 2:]) for x in (loc[i_loc], loc[b_loc]))
         clock.stop()
         per_block = {}
         # the clamped columns dropped by the interior/interface selection itself (indices in block k)
-        Kh, Mh, Gh, lam = _cb_block(*(pr[int(k)] for pr in projected), loc[i_loc], loc[b_loc], cutoff_hz,
-                                    per_block, keep=kept)
+        Kh, Mh, Gh, lam = _cb_block(*mats_k, loc[i_loc], loc[b_loc], cutoff_hz, per_block, keep=kept, half=half)
+        del mats_k
         for key, vals in per_block.items():
             acc = timings.setdefault(key, [0.0, 0.0, 0.0])
             for j, v in enumerate(vals):
                 acc[j] += v
-        block_timings[int(k)] = dict(per_block, interior_dofs=int(i_loc.size), interface_dofs=int(b_loc.size))
+        block_timings[int(k)] = dict(per_block, interior_dofs=int(i_loc.size), interface_dofs=int(b_loc.size),
+                                     hermitian=bool(kept[0][2]))
         clock.start("reassembly")
         Ks.append(Kh); Ms.append(Mh); Gs.append(Gh)
         Wcols.append(Vb[:, cols[b_loc]].toarray())          # (nb, nb_k): u_B = W u_k,b
@@ -670,24 +877,71 @@ def cache_dir() -> Path | None:
     return _cache_dir()
 
 
+#: the modules whose code makes the cached content, as paths under the ``fem`` package folder:
+#: the generation pass itself, the element matrices, the material law, the sparse LDLᵀ and its
+#: ordering, the eigen-solver (tests/test_superelement.py runs a pass and checks that every
+#: module of the package it imports is here or in :data:`CONTENT_NEUTRAL_MODULES`)
+CONTENT_MODULES = ("assembly/superelement.py", "elements/solid.py", "materials.py", "solvers/factor.py",
+                   "solvers/eigen.py", "solvers/ordering.py")
+#: modules (dotted names) a generation pass imports whose code does not enter the content: the
+#: package ``__init__`` files and version, the error class, the cache folder and its size bound,
+#: and the shell element modules, imported for ``single_thread_blas`` only (a thread limit: the
+#: content is the same for any BLAS thread count)
+CONTENT_NEUTRAL_MODULES = ("gyrofem", "gyrofem.version", "gyrofem.fem", "gyrofem.fem.assembly",
+                           "gyrofem.fem.elements", "gyrofem.fem.solvers", "gyrofem.fem.errors", "gyrofem.fem.cache",
+                           "gyrofem.fem.elements.shell", "gyrofem.fem.elements.shell_basis")
+
+
+class _StripDocstrings(ast.NodeTransformer):
+    """Removes the string-constant expression statements (docstrings, bare strings: no-ops)."""
+
+    def visit_Expr(self, node):
+        if isinstance(node.value, ast.Constant) and isinstance(node.value.value, str):
+            return None
+        return node
+
+    def generic_visit(self, node):
+        node = super().generic_visit(node)
+        if isinstance(getattr(node, "body", None), list) and not node.body:    # only a docstring
+            node.body = [ast.Pass()]
+        return node
+
+
+def code_digest_of(source: str) -> str:
+    """SHA-256 of the code of one module's ``source``: its syntax tree without docstrings (and
+    without the comments, layout and line numbers the tree never holds), as ``ast.dump`` writes it.
+    An edit of a docstring, a comment or the formatting keeps the digest; any change of the code
+    changes it. (The dump's format belongs to the Python version: another Python gives other
+    digests, i.e. one more generation pass.)"""
+    tree = _StripDocstrings().visit(ast.parse(source))
+    return hashlib.sha256(ast.dump(tree, annotate_fields=True, include_attributes=False).encode()).hexdigest()
+
+
 def _code_digest() -> str:
-    """Hash of the source of the modules that make the superelement (element matrices, material
-    law, this reduction, the sparse factorization): a code change invalidates the cache."""
+    """Digest of the code of :data:`CONTENT_MODULES` (:func:`code_digest_of`) and of the numerical
+    libraries' versions (NumPy, SciPy, MKL: their kernels decide the content's last digits)."""
+    from importlib import metadata
     h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    for name in ("solid.py", "materials.py", "superelement.py", "solvers/factor.py", "solvers/eigen.py",
-                 "solvers/ordering.py"):
+    fem = Path(__file__).resolve().parent.parent
+    for name in CONTENT_MODULES:
+        h.update(name.encode())
         try:
-            h.update((here / name).read_bytes())
-        except OSError:
-            h.update(name.encode())
+            h.update(code_digest_of((fem / name).read_text(encoding="utf-8")).encode())
+        except (OSError, SyntaxError, ValueError):
+            h.update(b"missing")
+    for lib in ("numpy", "scipy", "mkl"):
+        try:
+            h.update(f"{lib}={metadata.version(lib)}".encode())
+        except metadata.PackageNotFoundError:
+            h.update(f"{lib}=none".encode())
     return h.hexdigest()
 
 
 def cache_key(points, elements, material, interface_nodes, fixed_nodes, cutoff_hz) -> str:
     """SHA-256 of everything the generation pass depends on (the base's geometry and mesh, material,
-    interface and clamp sets, cutoff, and the source of the code that computes it) — nothing of
-    the wall: every wall tied to the same base design shares the entry."""
+    interface and clamp sets, cutoff, the code that computes it without its docstrings and
+    comments, and the numerical libraries' versions: :func:`_code_digest`) — nothing of the wall:
+    every wall tied to the same base design shares the entry."""
     h = hashlib.sha256()
     h.update(f"gyrofem-superelement-v{CACHE_VERSION}".encode())
     h.update(_code_digest().encode())

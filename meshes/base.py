@@ -17,13 +17,15 @@ Cross-section (quad9, extruded to hexahedron27), from the axis outwards:
 * ``base_radial_elements`` rings from r_t to the wall's inner surface r_in, with N elements
   around on the shell's own θ lattice (N = number of shell elements around; the wall grid makes
   it a multiple of 6·S, S = the symmetry order of the ceramic layout, so that V is a multiple of S);
-* one element from the inner to the outer wall surface (the wall ring) whose lattice radii are
-  exactly the shell's bottom, mid and top points.
+* ``[mesh] wall_ring_elements`` n elements from the inner to the outer wall surface (the wall
+  ring), its 2n + 1 lattice radii evenly spaced from the shell's bottom to its top points (the
+  middle one the shell's mid point).
 
 Layers: ``stem_axial_elements`` in the stem and ``disk_axial_elements`` in the disk; with a foot
 stub (``[mesh] foot_stub_layers``, ``foot_stub_height`` h_s: meshes.layout.foot_stub) the
-wall's foot z ∈ [0, h_s] is hexahedron27 too (one element across the wall), and the shell
-starts at z = h_s, tied on the stub's top by the rigid three-point tie.
+wall's foot z ∈ [0, h_s] is hexahedron27 too (n elements across the wall, as the ring), and
+the shell starts at z = h_s, tied on the stub's top by the rigid-fibre tie (each foot node's
+fibre to the 2n + 1 nodes of its line).
 
 Grading (geometric, each element's mid-node at its midpoint): two singular places govern the
 convergence — the wall's junction with the disk (r_in, z = 0: a re-entrant corner of the solid
@@ -94,6 +96,7 @@ from __future__ import annotations
 import numpy as np
 
 from gyrofem.fem.case import Case
+from gyrofem.fem.errors import GyrofemInputError
 from gyrofem.meshes.lattice import HEX27_FACES, QUAD9_OFFSETS
 from gyrofem.meshes.layout import Grid, foot_stub
 from gyrofem.meshes.types import FootTie, ShellMesh, SolidPart, TieSet
@@ -111,11 +114,6 @@ RING_GRADING = 1.5
 #: rings outside r_s as a fraction of (inner wall radius − r_s)
 CORNER_GRADING = 1.5
 CORNER_SPAN = 0.15
-#: elements across the wall ring (the strip under the wall's foot, and the stub): 1 (the ring
-#: lines' three nodes inner/mid/outer are the tie's), or more for the rigid tie of "solid"
-WALL_RING_ELEMENTS = 1
-
-
 #: hexahedron27 from a quad9 (corners c, mid-edges m, centre 8) and z-levels 2k, 2k+1, 2k+2
 _QUAD_OF_HEX = [0, 1, 2, 3, 0, 1, 2, 3, 4, 5, 6, 7, 4, 5, 6, 7, 0, 1, 2, 3, 7, 5, 4, 6, 8, 8, 8]
 _LEVEL_OF_HEX = [0] * 4 + [2] * 4 + [0] * 4 + [2] * 4 + [1] * 4 + [1, 1, 1, 1, 0, 2, 1]
@@ -218,7 +216,7 @@ def _section(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray):
     rings = radius[..., None] * fine[None]
     rings[-1] = bottom
     quads.append(_lattice_quads(rings[..., 0], rings[..., 1], periodic=True))
-    nw = WALL_RING_ELEMENTS
+    nw = case.mesh.wall_ring_elements
     wall = np.stack([bottom + (top - bottom) * (i / (2 * nw)) for i in range(2 * nw + 1)])
     wall[nw] = mid
     quads.append(_lattice_quads(wall[..., 0], wall[..., 1], periodic=True))
@@ -272,7 +270,7 @@ def _base_part(case: Case, bottom: np.ndarray, mid: np.ndarray, top: np.ndarray,
     z = np.concatenate([z_stem[::-1][:-1], -b.disk_thickness * _graded_levels(ndz, DISK_GRADING, both=True)[::-1],
                         h_stub * _graded_levels(nst, CORNER_GRADING)[1:] if nst else []])
     K = z.size
-    NR = N * WALL_RING_ELEMENTS                                # the wall ring is the section's last NR quads
+    NR = N * case.mesh.wall_ring_elements                      # the wall ring is the section's last NR quads
     ring_quad = np.arange(len(conn2d)) >= len(conn2d) - NR
     quad_of_hex, level_of_hex = _QUAD_OF_HEX, _LEVEL_OF_HEX
     elements, layer = [], []
@@ -382,14 +380,15 @@ def build_own_base(case: Case, shell: ShellMesh):
     (meshes.layout.foot_stub) the stub is the wall's own (``build_wall_stub``: it follows the
     wall's thickness and ovality), the shell is tied on its top and the stub's bottom nodes are the
     FootTie's dependent side on the nominal base, so the base never sees the wall's imperfections."""
-    if WALL_RING_ELEMENTS != 1:
-        raise NotImplementedError("the foot tie (fem/assembly/foot_tie.py) needs one element across the wall ring")
     bottom, mid, top = own_foot(case)
     part, ring, faces, tags = _base_part(case, bottom[:, :2], mid[:, :2], top[:, :2])
     theta = np.arctan2(mid[:, 1], mid[:, 0])
     common = dict(name="tie_base", solid_part="base", ring_nodes=ring, line_theta=theta,
                   line_thickness=np.linalg.norm(top - bottom, axis=1), faces=faces)
     if not foot_stub(case)[0]:
+        if case.mesh.wall_ring_elements != 1:
+            raise GyrofemInputError("mesh.wall_ring_elements: more than 1 element across the wall ring needs a foot "
+                                    "stub (mesh.foot_stub_layers ≥ 1) with [base] model = \"superelement\"")
         tie = FootTie(**common, shell_nodes=np.asarray(shell.node_sets["base_edge"], dtype=np.int64))
         return part, tie, tags, (), ()
     stub, stub_tie, stub_bottom = build_wall_stub(case, shell)
@@ -400,14 +399,17 @@ def build_own_base(case: Case, shell: ShellMesh):
 
 def build_wall_stub(case: Case, shell: ShellMesh):
     """The wall's foot below the shell (z ∈ [0, h_s], meshes.layout.foot_stub) as a hexahedron27
-    part "foot_stub" (the wall's material; one element across the wall, the foot's own inner, mid
-    and outer points extruded vertically — below h_s the wall has no flats or plates, and its
+    part "foot_stub" (the wall's material; the foot's own inner … outer points extruded vertically — below h_s the wall has no flats or plates, and its
     thickness harmonics and ovality do not depend on z; layers graded from z = 0 by
-    CORNER_GRADING), its rigid three-point TieSet to the shell's foot (z = h_s, exact, conforming)
-    and its (2N, 3) bottom nodes (z = 0; inner, mid, outer per lattice line)."""
+    CORNER_GRADING; ``[mesh] wall_ring_elements`` n across the wall), its rigid-fibre TieSet to the
+    shell's foot (z = h_s: the 2n + 1 nodes of each line at ζ = −1 … +1, exact, conforming) and
+    its (2N, 2n + 1) bottom nodes (z = 0; inner … mid … outer per lattice line)."""
     layers, height = foot_stub(case)
     foot = np.asarray(shell.node_sets["base_edge"], dtype=np.int64)
-    wall = np.stack([shell.bottom[foot, :2], shell.mid[foot, :2], shell.top[foot, :2]])        # (3, 2N, 2)
+    nw = case.mesh.wall_ring_elements
+    bottom, top = shell.bottom[foot, :2], shell.top[foot, :2]
+    wall = np.stack([bottom + (top - bottom) * (i / (2 * nw)) for i in range(2 * nw + 1)])    # (2nw+1, 2N, 2)
+    wall[nw] = shell.mid[foot, :2]
     quads = _lattice_quads(wall[..., 0], wall[..., 1], periodic=True)
     scale = float(np.abs(wall).max())
     ids2d, pts2d = merge_coincident(quads.reshape(-1, 2), 1e-9 * scale)
@@ -420,11 +422,11 @@ def build_wall_stub(case: Case, shell: ShellMesh):
     from scipy.spatial import cKDTree
     d, i2d = cKDTree(pts2d).query(wall.reshape(-1, 2))
     assert d.max() < 1e-9 * scale
-    i2d = i2d.reshape(3, -1).T                                                                  # (2N, 3)
+    i2d = i2d.reshape(len(wall), -1).T                                                          # (2N, 2nw+1)
     stub = SolidPart(name="foot_stub", points=points, elements=elements, material=case.cylinder.material)
     top_nodes = i2d * K + (K - 1)
     tie = TieSet(name="tie_stub", solid_part="foot_stub", solid_nodes=top_nodes.T.ravel(),
-                 shell_nodes=np.tile(foot, 3), zeta=np.repeat([-1.0, 0.0, 1.0], foot.size))
+                 shell_nodes=np.tile(foot, len(wall)), zeta=np.repeat(np.linspace(-1.0, 1.0, len(wall)), foot.size))
     return stub, tie, i2d * K
 
 

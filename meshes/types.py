@@ -95,7 +95,9 @@ class FootTie:
     on the faces."""
     name: str
     solid_part: str
-    ring_nodes: np.ndarray          # (L, 3) node indices in that part (ζ = -1, 0, +1 per line)
+    #: (L, m) node indices in that part, inner to outer per line: m = 3 (ζ = -1, 0, +1), or
+    #: 2n + 1 with n = ``[mesh] wall_ring_elements`` > 1 (then only a solid dependent side)
+    ring_nodes: np.ndarray
     line_theta: np.ndarray          # (L,) angle of each line [rad]
     line_thickness: np.ndarray      # (L,) outer minus inner radius of each line [m]
     faces: np.ndarray               # (F, 9) quad9 top faces of the wall ring

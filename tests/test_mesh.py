@@ -443,9 +443,12 @@ def test_thickness_harmonic_keeps_the_foot_on_the_base_lines():
         assert np.abs(s.top[nodes] @ n - f.plane_distance).max() < 1e-15
 
 
-def test_foot_stub_replaces_the_walls_foot():
+@pytest.mark.parametrize("across", [1, 2])
+def test_foot_stub_replaces_the_walls_foot(across):
     """[mesh] foot_stub_layers/height: the wall's foot up to the stub height h_s is hexahedron27
-    (the wall's cross-section), the shell starts there and is tied on the stub's top face.
+    (the wall's cross-section, ``wall_ring_elements`` across it, each line's 2n + 1 nodes evenly
+    spaced from the inner to the outer surface), the shell starts there and is tied on the stub's
+    top face.
     ``model = "solid"``: the stub is the conforming base's wall ring extruded (base volume
     π R_o² t_d + π r_s² L_s + 2π a h h_s, meshes.checks.analytic_volumes). Superelement: the
     stub is the wall's own part "foot_stub" (volume 2π a h h_s), the base design is the one
@@ -457,7 +460,8 @@ def test_foot_stub_replaces_the_walls_foot():
     case = load_case(CASES[[p.stem for p in CASES].index("reference_vcg")])
     case = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, n_circumferential=24, n_axial=6,
                                                               base_radial_elements=2, disk_axial_elements=2,
-                                                              foot_stub_layers=3, foot_stub_height=1.25e-3))
+                                                              foot_stub_layers=3, foot_stub_height=1.25e-3,
+                                                              wall_ring_elements=across))
     stub_volume = 2 * math.pi * 10e-3 * 0.5e-3 * 1.25e-3
     for model in ("solid", "superelement"):
         c = dataclasses.replace(case, base=dataclasses.replace(case.base, model=model))
@@ -471,7 +475,7 @@ def test_foot_stub_replaces_the_walls_foot():
         assert rep["solids"]["base"]["min_jacobian"] > 0 and rep["solids"]["base"]["watertight"]
         tags = mesh.meta["solid_element_tags"]
         if model == "solid":
-            assert len(tags["base"]["stub"]) == 3 * mesh.meta["n_theta_elements"]
+            assert len(tags["base"]["stub"]) == 3 * across * mesh.meta["n_theta_elements"]
             assert len(tags["base"]["disk"]) + len(tags["base"]["stem"]) + len(tags["base"]["stub"]) == len(base.elements)
             assert np.isclose(base.points[:, 2].max(), 1.25e-3, rtol=0, atol=1e-15)
             assert math.isclose(rep["volumes"]["base"], ana["base"], rel_tol=1e-5)
@@ -480,7 +484,7 @@ def test_foot_stub_replaces_the_walls_foot():
             assert rep["tie_gap"] < 1e-12
         else:
             stub = next(p for p in mesh.solids if p.name == "foot_stub")
-            assert len(tags["foot_stub"]["stub"]) == len(stub.elements) == 3 * mesh.meta["n_theta_elements"]
+            assert len(tags["foot_stub"]["stub"]) == len(stub.elements) == 3 * across * mesh.meta["n_theta_elements"]
             assert rep["solids"]["foot_stub"]["min_jacobian"] > 0 and rep["solids"]["foot_stub"]["watertight"]
             assert math.isclose(rep["volumes"]["foot_stub"], stub_volume, rel_tol=1e-5)
             assert math.isclose(ana["foot_stub"], stub_volume, rel_tol=1e-12)
@@ -488,8 +492,12 @@ def test_foot_stub_replaces_the_walls_foot():
             assert base.points[:, 2].max() == 0.0
             (ft,) = mesh.foot_ties
             assert ft.dependent_part == "foot_stub" and ft.shell_nodes.size == 0
-            d = np.abs(stub.points[ft.dependent_nodes].reshape(-1, 3, 3) - base.points[ft.ring_nodes]).max()
+            assert ft.ring_nodes.shape[1] == 2 * across + 1
+            d = np.abs(stub.points[ft.dependent_nodes].reshape(-1, 2 * across + 1, 3) - base.points[ft.ring_nodes]).max()
             assert d < 1e-15
+            # the ring's lines: evenly spaced radially from the inner to the outer surface
+            r = np.linalg.norm(base.points[ft.ring_nodes][..., :2], axis=2)
+            assert np.abs(np.diff(r, 2, axis=1)).max() < 1e-15
             tie = next(t for t in mesh.ties if t.name == "tie_stub")
             gap = stub.points[tie.solid_nodes] - (s.mid[tie.shell_nodes] + tie.zeta[:, None] * 0.5 * (s.top - s.bottom)[tie.shell_nodes])
             assert np.abs(gap).max() < 1e-15
@@ -500,3 +508,7 @@ def test_foot_stub_replaces_the_walls_foot():
     with pytest.raises(GyrofemInputError, match="foot_stub_height"):
         load_case_text("[mesh]\nfoot_stub_layers = 2\nfoot_stub_height = 0.0\n")
     assert load_case_text("[mesh]\nfoot_stub_layers = 0\n").mesh.foot_stub_layers == 0
+    if across > 1:          # the shell's own foot on the base's ring needs one element across it
+        bare = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, foot_stub_layers=0, foot_stub_height=0.0))
+        with pytest.raises(GyrofemInputError, match="mesh.wall_ring_elements"):
+            meshes.build(bare)

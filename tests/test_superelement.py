@@ -458,3 +458,46 @@ def test_ovality_split_is_the_reference_bases_own_as_much_as_the_walls(coarse):
     assert max(split.values()) < 1e-5 * f                        # all at the discretisation's level
     assert split["Z"] > split["X"] and split["Y"] > split["X"]   # neither part alone is the reference
     assert abs(split["X"] - (split["Y"] + split["Z"])) > 0.5 * split["X"]   # second order: no superposition
+
+
+def test_two_elements_across_the_ring_superelement_equals_the_solid_base(coarse):
+    """``[mesh] wall_ring_elements = 2`` (two hexahedra across the wall in the stub and in the
+    base's wall ring, five nodes per ring line): the superelement device (the wall's own stub
+    tied to the base's ring by ``foot_tie.solid_map``) equals the full hexahedral base (the
+    conforming solid model of the same junction) — the pair and its Bryan factor within 1e-5, as
+    with one element across; on a wall with a 1 % thickness harmonic (stub points µm off the
+    nominal ring) a rigid motion of the ring moves every stub node rigidly (1e-12: quad9
+    interpolation is exact for affine fields, on whichever of the two faces across holds it)."""
+    import math
+
+    from gyrofem import meshes
+    from gyrofem.fem.assembly import foot_tie
+    from gyrofem.fem.assembly.assemble import assemble
+    from gyrofem.fem.case import Imperfections, ThicknessHarmonic
+    from gyrofem.fem.solvers.modal import modal_analysis
+    case = dataclasses.replace(coarse["case"], mesh=dataclasses.replace(coarse["case"].mesh, wall_ring_elements=2))
+    out = {}
+    for model in ("solid", "superelement"):
+        c = dataclasses.replace(case, base=dataclasses.replace(case.base, model=model))
+        mesh = meshes.build(c)
+        m = assemble(mesh, c)
+        out[model] = modal_analysis(c, mesh, m, n_modes=16)[2]
+    a, b = out["superelement"], out["solid"]
+    np.testing.assert_allclose(a["frequencies_hz"], b["frequencies_hz"], rtol=1e-5)
+    assert a["bryan_factor"] == pytest.approx(b["bryan_factor"], rel=1e-5)
+    harm = dataclasses.replace(case, imperfections=Imperfections(
+        thickness_harmonics=(ThicknessHarmonic(4, 0.01, math.radians(10.0)),)))
+    mesh = meshes.build(harm)
+    ft = mesh.foot_ties[0]
+    base = next(p for p in mesh.solids if p.name == "base")
+    stub = next(p for p in mesh.solids if p.name == ft.dependent_part)
+    assert ft.ring_nodes.shape[1] == 5
+    x = stub.points[ft.dependent_nodes]
+    F, info = foot_tie.solid_map(ft, base.points, x)
+    assert not info["coincident"] and 0 < info["radial_excess"] < 0.1
+    ring_pts = base.points[ft.ring_nodes]
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        t, w = rng.standard_normal(3) * 1e-6, rng.standard_normal(3) * 1e-4
+        u = F @ (t + np.cross(w, ring_pts)).reshape(-1)
+        np.testing.assert_allclose(u.reshape(-1, 3), t + np.cross(w, x), rtol=0, atol=1e-12 * np.abs(u).max())

@@ -92,11 +92,12 @@ def line_maps(tie) -> np.ndarray:
 
 
 def free_line_maps(tie) -> np.ndarray:
-    """(L, 3, 3, 9): the identity — a line's coordinates are its three nodes' displacements (the
-    ring not rigidified: a distributing coupling, ``rigid_ring=False``)."""
-    L = len(tie.ring_nodes)
-    A = np.zeros((L, 3, 3, 9))
-    for lev in range(3):
+    """(L, m, 3, 3m): the identity — a line's coordinates are its m nodes' displacements (the
+    ring not rigidified: a distributing coupling, ``rigid_ring=False``; m = 3, or 2n + 1 with n
+    elements across the ring, ``[mesh] wall_ring_elements``)."""
+    L, m = np.shape(tie.ring_nodes)
+    A = np.zeros((L, m, 3, 3 * m))
+    for lev in range(m):
         for c in range(3):
             A[:, lev, c, 3 * lev + c] = 1.0
     return A
@@ -123,7 +124,14 @@ def locate(points_xy: np.ndarray, faces: np.ndarray, nodes_xy: np.ndarray):
     phi_p = np.arctan2(points_xy[:, 1], points_xy[:, 0])
     relp = (phi_p[:, None] - phi_c[None, :] + np.pi) % (2 * np.pi) - np.pi     # (P, F)
     outside = np.maximum(np.maximum(lo[None] - relp, relp - hi[None]), 0.0)        # 0 inside the span
-    face = np.argmin(outside + 1e-3 * np.abs(relp - 0.5 * (lo + hi)[None]) * (outside > 0), axis=1)
+    key = outside + 1e-3 * np.abs(relp - 0.5 * (lo + hi)[None]) * (outside > 0)
+    # several faces across the ring (``[mesh] wall_ring_elements`` > 1) share an angular span: of
+    # those, the one whose radial span holds the point (or, for µm-moved points, the nearest)
+    r_corner = np.linalg.norm(X[:, :4], axis=2)
+    r_lo, r_hi = r_corner.min(axis=1), r_corner.max(axis=1)
+    r_p = np.linalg.norm(points_xy, axis=1)
+    rad_out = np.maximum(np.maximum(r_lo[None] - r_p[:, None], r_p[:, None] - r_hi[None]), 0.0) / (r_hi - r_lo)[None]
+    face = np.argmin(np.where(key <= key.min(axis=1, keepdims=True) + 1e-12, rad_out, np.inf), axis=1)
     miss = outside[np.arange(P), face]
     if miss.max(initial=0.0) > 1e-9:
         bad = int(np.argmax(miss))
@@ -161,6 +169,9 @@ def foot_map(shell_mesh, tie, part_points: np.ndarray, rigid_ring: bool = True):
     K = foot.size
     ring = np.asarray(tie.ring_nodes, np.int64)
     L = len(ring)
+    if ring.shape[1] != 3:
+        raise GyrofemInputError(f"tie '{tie.name}': the shell's foot needs one element across the base's wall ring "
+                                f"(3 nodes per line, not {ring.shape[1]}; mesh.wall_ring_elements = 1)")
     line_of = {}
     for j in range(L):
         for lev in range(3):
@@ -247,13 +258,14 @@ def solid_map(tie, part_points: np.ndarray, dep_points: np.ndarray):
     ``dep_points`` (K, 3)): each dependent node follows the ring faces' field at its point,
     u(X_k) = Σ_a N_a(ξ_k, η_k) u_a (3 DOFs per node, isoparametric interpolation on the face that
     holds the point's angle; (ξ, η) as in ``locate``, radial extrapolation up to
-    ``MAX_RADIAL_EXTRAPOLATION`` for µm-moved points). Returns (F (3K × 9L) sparse on the lines'
-    free coordinates 9j + 3·level + c, as ``free_line_maps``; info). Exact for every motion the
+    ``MAX_RADIAL_EXTRAPOLATION`` for µm-moved points). Returns (F (3K × 3mL) sparse on the lines'
+    free coordinates 3mj + 3·level + c, as ``free_line_maps``, m = the ring's nodes per line:
+    2n + 1 for n elements across the ring; info). Exact for every motion the
     faces represent; where the points coincide with ring nodes, F merges them (N_a = δ)."""
     from gyrofem.fem.elements.shell_basis import shape_functions
     ring = np.asarray(tie.ring_nodes, np.int64)
-    L = len(ring)
-    line_of = {int(ring[j, lev]): (j, lev) for j in range(L) for lev in range(3)}
+    L, m = ring.shape
+    line_of = {int(ring[j, lev]): (j, lev) for j in range(L) for lev in range(m)}
     faces = np.asarray(tie.faces, np.int64)
     if not all(int(n) in line_of for n in faces.ravel()):
         raise GyrofemInputError(f"tie '{tie.name}': a face node is not on a ring line")
@@ -263,11 +275,11 @@ def solid_map(tie, part_points: np.ndarray, dep_points: np.ndarray):
                                               ("the stub", "a stub node"))
     N, _, _ = shape_functions(xi, eta)                                  # (K, 9)
     K = len(dep_points)
-    col = 9 * face_line[face] + 3 * face_lev[face]                      # (K, 9)
+    col = 3 * m * face_line[face] + 3 * face_lev[face]                  # (K, 9)
     rows = (3 * np.arange(K)[:, None, None] + np.arange(3)[None, None, :]) * np.ones((1, 9, 1), np.int64)
     cols = col[:, :, None] + np.arange(3)[None, None, :]
     vals = np.repeat(N[:, :, None], 3, axis=2)
-    F = sp.csr_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * K, 9 * L))
+    F = sp.csr_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * K, 3 * m * L))
     F.sum_duplicates()
     F.eliminate_zeros()
     lc = np.stack([xi, eta], axis=1)
@@ -291,7 +303,7 @@ def _plain_columns(T, rows, what, name):
 def apply_solid(T: sp.csr_matrix, tie, part_points: np.ndarray, dep_points: np.ndarray, ring_rows: np.ndarray,
                 dep_rows: np.ndarray):
     """T → T' with the dependent solid nodes' columns eliminated by ``solid_map`` (the ring keeps
-    its own columns). ``ring_rows`` (L, 3, 3) and ``dep_rows`` (K, 3): physical rows."""
+    its own columns). ``ring_rows`` (L, m, 3) and ``dep_rows`` (K, 3): physical rows."""
     T = sp.csr_matrix(T)
     c_ring = _plain_columns(T, np.asarray(ring_rows, np.int64).ravel(), "base's wall ring", tie.name)
     c_dep = _plain_columns(T, np.asarray(dep_rows, np.int64).ravel(), "stub's bottom", tie.name)

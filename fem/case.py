@@ -204,6 +204,7 @@ class MeshSpec:
     foot_stub_layers: int = 4       # the wall's foot as hexahedron27 layers on the base (0: the shell stands on the disk)
     foot_stub_height: float = 1.25e-3  # [m] its height: the wall's shell starts there, tied on the stub's top
     wall_ring_elements: int = 1     # hexahedra across the wall's thickness in the base's wall ring and the stub
+    stub_tie: str = "rigid"         # the shell on the stub's top: "rigid" fibre or "distributing" (fem/assembly/foot_tie.py)
     curved_margin: float = 0.15     # patch margin around a curved-bonded ceramic / its size
     flat_step: float = 0.0          # [m] if > 0: length of the ramp that stands for a flat's axial end step
 
@@ -959,6 +960,8 @@ def _read_mesh(root: _Table) -> MeshSpec:
             values[k] = t.integer(k, getattr(d, k), minimum=0)
         elif k == "foot_stub_height":
             values[k] = t.number(k, d.foot_stub_height, nonnegative=True, unit="m")
+        elif k == "stub_tie":
+            values[k] = t.string(k, d.stub_tie, choices=("rigid", "distributing"))
         else:
             values[k] = t.integer(k, getattr(d, k), minimum=1)
     if values["foot_stub_layers"] > 0 and values["foot_stub_height"] <= 0:

@@ -324,7 +324,8 @@ def build_base(case: Case, shell: ShellMesh, grid: Grid):
                                      shell.top[base_nodes, :2], foot_stub(case))
     nl = ring.shape[1]
     tie = TieSet(name="tie_base", solid_part="base", solid_nodes=ring.T.ravel(),
-                 shell_nodes=np.tile(base_nodes, nl), zeta=np.repeat(np.linspace(-1.0, 1.0, nl), base_nodes.size))
+                 shell_nodes=np.tile(base_nodes, nl), zeta=np.repeat(np.linspace(-1.0, 1.0, nl), base_nodes.size),
+                 coupling=case.mesh.stub_tie if foot_stub(case)[0] else "rigid")
     return part, tie, tags
 
 
@@ -426,7 +427,8 @@ def build_wall_stub(case: Case, shell: ShellMesh):
     stub = SolidPart(name="foot_stub", points=points, elements=elements, material=case.cylinder.material)
     top_nodes = i2d * K + (K - 1)
     tie = TieSet(name="tie_stub", solid_part="foot_stub", solid_nodes=top_nodes.T.ravel(),
-                 shell_nodes=np.tile(foot, len(wall)), zeta=np.repeat(np.linspace(-1.0, 1.0, len(wall)), foot.size))
+                 shell_nodes=np.tile(foot, len(wall)), zeta=np.repeat(np.linspace(-1.0, 1.0, len(wall)), foot.size),
+                 coupling=case.mesh.stub_tie)
     return stub, tie, i2d * K
 
 

@@ -97,7 +97,7 @@ def write_mesh(mesh: ResonatorMesh, path, provenance: dict | None = None) -> tup
         "solids": [{"name": p.name, "material": p.material, "n_points": len(p.points),
                     "piezo": p.poling is not None, "node_sets": p.node_sets} for p in mesh.solids],
         "ties": [{"name": t.name, "solid_part": t.solid_part, "solid_nodes": t.solid_nodes,
-                  "shell_nodes": t.shell_nodes, "zeta": t.zeta} for t in mesh.ties],
+                  "shell_nodes": t.shell_nodes, "zeta": t.zeta, "coupling": t.coupling} for t in mesh.ties],
         "foot_ties": [{"name": t.name, "solid_part": t.solid_part, "ring_nodes": t.ring_nodes,
                        "line_theta": t.line_theta, "line_thickness": t.line_thickness, "faces": t.faces,
                        "shell_nodes": t.shell_nodes, "dependent_part": t.dependent_part,
@@ -153,10 +153,10 @@ def read_mesh(path) -> ResonatorMesh:
                                 material=info["material"], poling=poling, face_sets=faces,
                                 node_sets={k2: np.asarray(v, dtype=np.int64) for k2, v in info["node_sets"].items()}))
     ties = tuple(TieSet(t["name"], t["solid_part"], np.asarray(t["solid_nodes"]), np.asarray(t["shell_nodes"]),
-                        np.asarray(t["zeta"], dtype=float)) for t in side["ties"])
+                        np.asarray(t["zeta"], dtype=float), str(t.get("coupling", "rigid"))) for t in side["ties"])
     masses = tuple(PointMass(p["mass"], p["shell_node"], p["zeta"], p.get("removal", "point"))
                    for p in side["point_masses"])
-    foot_ties = tuple(FootTie(t["name"], t["solid_part"], np.asarray(t["ring_nodes"], dtype=np.int64).reshape(-1, 3),
+    foot_ties = tuple(FootTie(t["name"], t["solid_part"], np.asarray(t["ring_nodes"], dtype=np.int64).reshape(len(t["line_theta"]), -1),
                               np.asarray(t["line_theta"], dtype=float), np.asarray(t["line_thickness"], dtype=float),
                               np.asarray(t["faces"], dtype=np.int64).reshape(-1, 9),
                               np.asarray(t["shell_nodes"], dtype=np.int64), str(t.get("dependent_part", "")),

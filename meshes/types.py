@@ -79,6 +79,11 @@ class TieSet:
     solid_nodes: np.ndarray         # (K,) node indices in that part
     shell_nodes: np.ndarray         # (K,) node indices of the shell
     zeta: np.ndarray                # (K,) thickness coordinate in [-1, 1]
+    #: "rigid": each solid node follows its shell node's material point at ζ (the rigid-fibre
+    #: tie, exact); "distributing": each shell node follows the weighted least-squares rigid-fibre
+    #: fit of its solid nodes, which stay free to stretch and warp across the thickness
+    #: (fem/assembly/foot_tie.py ``apply_distributing``)
+    coupling: str = "rigid"
 
 
 @dataclass(frozen=True)

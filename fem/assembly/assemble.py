@@ -113,6 +113,8 @@ def _tie_transform(n_shell: int, offsets: dict, sizes: dict, ties, shell_mesh) -
     for tie in ties:
         if tie.solid_part not in offsets:
             raise GyrofemInputError(f"tie '{tie.name}': unknown solid part '{tie.solid_part}'")
+        if getattr(tie, "coupling", "rigid") == "distributing":
+            continue                    # the shell follows the solid instead: _apply_distributing_ties
         nodes = np.asarray(tie.solid_nodes, dtype=np.int64)
         keep = np.array([(tie.solid_part, int(k)) not in seen for k in nodes], bool)
         seen.update((tie.solid_part, int(k)) for k in nodes)
@@ -390,6 +392,21 @@ def _constraint_transform(phys: _Physical, resonator_mesh, case) -> sp.csr_matri
     return (T_tie @ sp.block_diag([Ts, Tsol], format="csr")).tocsr()
 
 
+def _apply_distributing_ties(T, phys: _Physical, resonator_mesh):
+    """Step 5b: the distributing shell–solid ties (``TieSet.coupling = "distributing"``: the shell
+    on the wall's stub, :func:`fem.assembly.foot_tie.apply_distributing`), after the conforming
+    constraints; returns (T, statistics per tie)."""
+    from gyrofem.fem.assembly import foot_tie
+    info = {}
+    for tie in phys.ties:
+        if getattr(tie, "coupling", "rigid") != "distributing":
+            continue
+        if tie.solid_part in phys.superelements:
+            raise GyrofemInputError(f"tie '{tie.name}': a distributing tie on a superelement is not supported")
+        T, info[tie.name] = foot_tie.apply_distributing(T, resonator_mesh.shell, tie, phys.offsets[tie.solid_part])
+    return T, info
+
+
 def _apply_foot_ties(T, phys: _Physical, resonator_mesh, foot_ties, rigid_ring: bool):
     """Step 6: the non-conforming foot ties (:mod:`fem.assembly.foot_tie`), applied after the other
     constraints — the shell's foot, or the wall's solid stub (the tie's ``dependent_part``), on the
@@ -532,7 +549,9 @@ def assemble(resonator_mesh, case, *, electrode_level: bool = False, foot_rigid_
     if el.K_add is not None:                 # the condensed stiffening joins K (the old K is freed)
         phys = replace(phys, K=(phys.K + el.K_add).tocsr())
     T = _constraint_transform(phys, resonator_mesh, case)
+    T, dist_info = _apply_distributing_ties(T, phys, resonator_mesh)
     T, foot_info = _apply_foot_ties(T, phys, resonator_mesh, foot_ties, foot_rigid_ring)
+    foot_info.update(dist_info)
     Kr, Mr, Gr, theta_el_r, T, potential_dofs = _reduce(T, phys, el)
     cer_ids = sorted(phys.ceramics)
     names, W, roles = _wiring(case, cer_ids, electrode_level)

@@ -382,3 +382,86 @@ def apply(T: sp.csr_matrix, shell_mesh, tie, part_points: np.ndarray, ring_rows:
     rows.append(c_foot[Fc.row]); cols.append(kept.size + Fc.col); vals.append(Fc.data)
     S = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n_new))
     return (T @ S).tocsr(), info
+
+
+def fibre_weights(m: int) -> np.ndarray:
+    """(m,) the thickness weights of a line of m = 2n + 1 evenly spaced nodes (n quadratic
+    elements across, ζ from −1 to +1): w_i = ½ ∫ N_i(ζ) dζ, the share of a uniform traction
+    each node carries (1/6, 4/6, 1/6 of each element's length, normalised to Σ w = 1)."""
+    if m < 3 or m % 2 == 0:
+        raise ValueError(f"a fibre needs 2n + 1 ≥ 3 nodes, got {m}")
+    n = (m - 1) // 2
+    w = np.zeros(m)
+    for e in range(n):
+        w[2 * e:2 * e + 3] += np.array([1.0, 4.0, 1.0]) / (6.0 * n)
+    return w
+
+
+def distributing_map(shell_mesh, shell_nodes: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """(K, 5, 3m): the distributing coupling of a shell edge to a solid face (the shell on the
+    wall's stub, ``TieSet.coupling = "distributing"``). Shell node k's 5 DOFs are the rigid-fibre
+    motion that fits its m solid nodes (at ζ_l = −1 … +1 on its fibre) in the weighted least-squares
+    sense::
+
+        q_k = argmin Σ_l w_l |A_kl q − u_l|²  =  (A_kᵀ W A_k)⁻¹ A_kᵀ W [u_1; …; u_m]
+
+    A_kl (3 × 5) the shell's surface-point map at ζ_l (``fem.elements.shell.surface_point_map``),
+    W = diag(w_l) ⊗ I₃, w = ``fibre_weights`` (the nodes' shares of the thickness). So the
+    shell's translation is the weighted mean of the face's motion and its two rotations the
+    weighted first moment (for a straight fibre about its mid point: Σ w_l ζ_l u_l / Σ w_l ζ_l²
+    times 2/h); the face itself stays free to stretch (its Poisson thickness change) and warp,
+    which the rigid-fibre tie forbids. Exact (q_k recovered) when the face moves as a rigid fibre.
+    Virtual work: the shell edge's force and moment resultants go to the face nodes in proportion
+    to w_l and w_l ζ_l (the consistent loads of a uniform and a linear traction), so no energy is
+    created or lost at the interface. ``shell_nodes`` (K,), ``zeta`` (K, m), ascending per row."""
+    from gyrofem.fem.elements.shell import DOFS_PER_NODE, surface_point_map
+    foot = np.asarray(shell_nodes, np.int64)
+    z = np.asarray(zeta, float)
+    K, m = z.shape
+    w = np.repeat(fibre_weights(m), 3)                                   # (3m,)
+    A = surface_point_map(shell_mesh, np.repeat(foot, m), z.ravel()).tocsr()
+    cols = (DOFS_PER_NODE * foot[:, None] + np.arange(DOFS_PER_NODE)).ravel()
+    Ad = A[:, cols].toarray().reshape(K, 3 * m, K, DOFS_PER_NODE)[np.arange(K), :, np.arange(K), :]   # (K, 3m, 5)
+    AtW = np.transpose(Ad, (0, 2, 1)) * w[None, None, :]                # (K, 5, 3m)
+    return np.linalg.solve(AtW @ Ad, AtW)
+
+
+def apply_distributing(T: sp.csr_matrix, shell_mesh, tie, solid_offset: int):
+    """T → T' with the shell nodes of the distributing TieSet ``tie`` eliminated: their 5 DOF
+    columns replaced by ``distributing_map`` of the tie's solid nodes' columns (physical rows
+    ``solid_offset`` + 3·node + c). Every such row, and the shell nodes' rows, must be a plain copy
+    of one column of T (no other constraint on them)."""
+    from gyrofem.fem.elements.shell import DOFS_PER_NODE
+    T = sp.csr_matrix(T)
+    sn = np.asarray(tie.shell_nodes, np.int64)
+    so = np.asarray(tie.solid_nodes, np.int64)
+    zt = np.asarray(tie.zeta, float)
+    foot, inv = np.unique(sn, return_inverse=True)
+    K = foot.size
+    if sn.size % K or np.any(np.bincount(inv) != sn.size // K):
+        raise GyrofemInputError(f"tie '{tie.name}': a distributing tie needs the same number of solid nodes per shell node")
+    m = sn.size // K
+    order = np.lexsort((zt, inv))
+    so, zt = so[order].reshape(K, m), zt[order].reshape(K, m)
+    if not np.allclose(zt, np.linspace(-1.0, 1.0, m)[None, :], rtol=0, atol=1e-12):
+        raise GyrofemInputError(f"tie '{tie.name}': a distributing tie needs its solid nodes evenly spaced from ζ = −1 to +1")
+    D = distributing_map(shell_mesh, foot, zt)                           # (K, 5, 3m)
+    c_foot = _plain_columns(T, (DOFS_PER_NODE * foot[:, None] + np.arange(DOFS_PER_NODE)).ravel(),
+                            "shell's tied edge", tie.name).reshape(K, DOFS_PER_NODE)
+    c_sol = _plain_columns(T, (solid_offset + 3 * so[:, :, None] + np.arange(3)).ravel(),
+                           "solid's tied face", tie.name).reshape(K, 3 * m)
+    n = T.shape[1]
+    dep = np.zeros(n, bool)
+    dep[c_foot.ravel()] = True
+    if dep.sum() != c_foot.size or np.isin(c_sol, c_foot).any():
+        raise GyrofemInputError(f"tie '{tie.name}': shell and solid DOFs share a column")
+    kept = np.flatnonzero(~dep)
+    new_of = -np.ones(n, np.int64)
+    new_of[kept] = np.arange(kept.size)
+    r = np.broadcast_to(c_foot[:, :, None], D.shape)
+    c = np.broadcast_to(new_of[c_sol][:, None, :], D.shape)
+    S = sp.csr_matrix((np.concatenate([np.ones(kept.size), D.ravel()]),
+                       (np.concatenate([kept, r.ravel()]), np.concatenate([np.arange(kept.size), c.ravel()]))),
+                      shape=(n, kept.size))
+    S.eliminate_zeros()
+    return (T @ S).tocsr(), {"shell_nodes": int(K), "nodes_per_fibre": int(m), "coupling": "distributing"}

@@ -203,10 +203,11 @@ class MeshSpec:
     corner_radial_elements: int = 4 # disk rings r_s -> r_s + 0.15 (r_wall - r_s), graded from the corner
     foot_stub_layers: int = 4       # the wall's foot as hexahedron27 layers on the base (0: the shell stands on the disk)
     foot_stub_height: float = 1.25e-3  # [m] its height: the wall's shell starts there, tied on the stub's top
-    wall_ring_elements: int = 1     # hexahedra across the wall's thickness in the base's wall ring and the stub
-    stub_tie: str = "rigid"         # the shell on the stub's top: "rigid" fibre or "distributing" (fem/assembly/foot_tie.py)
+    wall_ring_elements: int = 2     # hexahedra across the wall's thickness in the base's wall ring and the stub
+    stub_tie: str = "distributing"  # the shell on the stub's top: "distributing" or "rigid" fibre (fem/assembly/foot_tie.py)
     curved_margin: float = 0.15     # patch margin around a curved-bonded ceramic / its size
-    flat_step: float = 0.0          # [m] if > 0: length of the ramp that stands for a flat's axial end step
+    flat_step: float = 1e-4         # [m] if > 0: length of the ramp that stands for a flat's axial end step
+                                    # (0: one regular element row, 5.5 Hz stiffer on n = 2; validation/REFERENCES.md §4)
 
 
 @dataclass(frozen=True)

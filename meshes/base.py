@@ -24,8 +24,11 @@ Cross-section (quad9, extruded to hexahedron27), from the axis outwards:
 Layers: ``stem_axial_elements`` in the stem and ``disk_axial_elements`` in the disk; with a foot
 stub (``[mesh] foot_stub_layers``, ``foot_stub_height`` h_s: meshes.layout.foot_stub) the
 wall's foot z ∈ [0, h_s] is hexahedron27 too (n elements across the wall, as the ring), and
-the shell starts at z = h_s, tied on the stub's top by the rigid-fibre tie (each foot node's
-fibre to the 2n + 1 nodes of its line).
+the shell starts at z = h_s, tied on the stub's top to the 2n + 1 nodes of its line
+(``[mesh] stub_tie``: "distributing", the default — the shell node follows their weighted
+least-squares rigid-fibre fit, fem/assembly/foot_tie.py ``distributing_map`` — or "rigid", the
+nodes following the shell's fibre, which forbids the face's Poisson thickness change: 4.6 Hz
+stiff on n = 2, validation/REFERENCES.md §4).
 
 Grading (geometric, each element's mid-node at its midpoint): two singular places govern the
 convergence — the wall's junction with the disk (r_in, z = 0: a re-entrant corner of the solid
@@ -36,7 +39,9 @@ the stem layers, the stem's rings, the corner rings and the stub's layers by COR
 away from the corner (the stub's: away from the disk).
 
 Convergence (bench/coupled.py --base-convergence, ``[base] model = "solid"``, wall 48 × 12,
-2026-12-20, shared 2-core machine: wall seconds ≈ 2-3 × CPU). Counts (radial, disk, stem z,
+2026-12-20, shared 2-core machine: wall seconds ≈ 2-3 × CPU; measured with the junction of that
+day — one element across, the rigid-fibre stub tie, one-row flat ramps — so the absolute values
+are 12 Hz above today's default, the base's own convergence unchanged). Counts (radial, disk, stem z,
 stem r, corner r); the reference device's n = 1 rocking pair, n = 2 pair and torsion mode [Hz]:
 
     one direction doubled at L2 = (4, 6, 2, 2, 2), rigid strip (no stub):
@@ -96,7 +101,6 @@ from __future__ import annotations
 import numpy as np
 
 from gyrofem.fem.case import Case
-from gyrofem.fem.errors import GyrofemInputError
 from gyrofem.meshes.lattice import HEX27_FACES, QUAD9_OFFSETS
 from gyrofem.meshes.layout import Grid, foot_stub
 from gyrofem.meshes.types import FootTie, ShellMesh, SolidPart, TieSet
@@ -387,9 +391,6 @@ def build_own_base(case: Case, shell: ShellMesh):
     common = dict(name="tie_base", solid_part="base", ring_nodes=ring, line_theta=theta,
                   line_thickness=np.linalg.norm(top - bottom, axis=1), faces=faces)
     if not foot_stub(case)[0]:
-        if case.mesh.wall_ring_elements != 1:
-            raise GyrofemInputError("mesh.wall_ring_elements: more than 1 element across the wall ring needs a foot "
-                                    "stub (mesh.foot_stub_layers ≥ 1) with [base] model = \"superelement\"")
         tie = FootTie(**common, shell_nodes=np.asarray(shell.node_sets["base_edge"], dtype=np.int64))
         return part, tie, tags, (), ()
     stub, stub_tie, stub_bottom = build_wall_stub(case, shell)
@@ -433,14 +434,15 @@ def build_wall_stub(case: Case, shell: ShellMesh):
 
 
 def conforming_tie(tie: FootTie, shell: ShellMesh, part: SolidPart, tol: float = 1e-12) -> TieSet:
-    """The rigid three-point :class:`TieSet` equivalent to ``tie`` when every foot node coincides
-    with a ring line (a perfect wall on the base's lattice): ring node (j, ζ) follows foot node k
-    at ζ. Raises ValueError where a foot point has no coincident ring node."""
+    """The rigid-fibre :class:`TieSet` equivalent to ``tie`` when every foot node coincides
+    with a ring line (a perfect wall on the base's lattice): ring node (j, l) follows foot node k
+    at ζ_l (the line's m nodes at ζ = −1 … +1 evenly). Raises ValueError where a foot point has no
+    coincident ring node."""
     from scipy.spatial import cKDTree
     foot = np.asarray(tie.shell_nodes, np.int64)
     ring = np.asarray(tie.ring_nodes, np.int64)
     solid, shell_nodes, zeta = [], [], []
-    for lev, z in enumerate((-1.0, 0.0, 1.0)):
+    for lev, z in enumerate(np.linspace(-1.0, 1.0, ring.shape[1])):
         pts = shell.mid[foot] + z * 0.5 * (shell.top - shell.bottom)[foot]
         d, j = cKDTree(part.points[ring[:, lev]]).query(pts)
         if d.max() > tol * max(1.0, float(np.abs(part.points).max())):

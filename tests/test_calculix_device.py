@@ -217,12 +217,11 @@ def gyrofem_default():
 @pytest.mark.parametrize("key", [
     pytest.param("n2", marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
-        reason="n = 2 is +0.21 % above the converged 3-D model at the default mesh (12,814.6 vs 12,788.3 Hz; "
-               "limit 0.05 %); measured in gyrofem: the flats' end steps as one-row ramps +5.5 Hz (mesh.flat_step), "
-               "base mesh -4.0 Hz to its limit, two elements across the junction -2.6 Hz, the plates' electric "
-               "field +1.5 Hz (not in the c^E-only reference); about 11 Hz (0.09 %) is left between the converged "
-               "models, on the junction side (the clamped wall's shell is 2-4e-4 softer than 3-D, not stiffer: "
-               "validation/REFERENCES.md §4)")),
+        reason="n = 2 is +0.11 % above the converged 3-D model at the default mesh (12,802.2 vs 12,788.3 Hz; "
+               "limit 0.05 %); measured in gyrofem: base mesh -4.0 Hz to its limit, the plates' electric field +1.5 Hz "
+               "(not in the c^E-only reference), theta 48 -> 96 and the true flat step -0.8 Hz: about 7.6 Hz (0.06 %) "
+               "is left between the converged models; on the clamped wall the shell on its 3-D stub is 4-9 Hz above "
+               "CalculiX (validation/REFERENCES.md §4)")),
     "n1", "torsion"])
 def test_default_device_against_the_3d_reference(gyrofem_default, key):
     """gyrofem's default result against the CalculiX reference (validation/references.py,

@@ -193,7 +193,8 @@ def test_base_disk_tie_and_volume():
     mesh = meshes.build(case)
     base = next(p for p in mesh.solids if p.name == "base")
     tie = next(t for t in m_solid.ties if t.name == "tie_base")
-    assert sorted(set(tie.zeta.tolist())) == [-1.0, 0.0, 1.0]
+    n = case.mesh.wall_ring_elements                                 # the ring's lines: 2n + 1 nodes
+    assert sorted(set(tie.zeta.tolist())) == np.linspace(-1.0, 1.0, 2 * n + 1).tolist()
     assert set(tie.shell_nodes.tolist()) == set(m_solid.shell.node_sets["base_edge"].tolist())
     assert np.array_equal(next(p for p in m_solid.solids if p.name == "base").points, base.points)
     assert np.abs(base.points[tie.solid_nodes, 2]).max() == 0.0
@@ -508,7 +509,7 @@ def test_foot_stub_replaces_the_walls_foot(across):
     with pytest.raises(GyrofemInputError, match="foot_stub_height"):
         load_case_text("[mesh]\nfoot_stub_layers = 2\nfoot_stub_height = 0.0\n")
     assert load_case_text("[mesh]\nfoot_stub_layers = 0\n").mesh.foot_stub_layers == 0
-    if across > 1:          # the shell's own foot on the base's ring needs one element across it
-        bare = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, foot_stub_layers=0, foot_stub_height=0.0))
-        with pytest.raises(GyrofemInputError, match="mesh.wall_ring_elements"):
-            meshes.build(bare)
+    # without a stub the shell's foot stands on the ring (rigid-fibre lines of 2n + 1 nodes)
+    bare = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, foot_stub_layers=0, foot_stub_height=0.0))
+    (ft,) = meshes.build(bare).foot_ties
+    assert ft.ring_nodes.shape[1] == 2 * across + 1 and ft.shell_nodes.size > 0

@@ -203,7 +203,7 @@ def test_stub_tie_merges_coincident_nodes_and_moves_rigidly(coarse):
     ft = coarse["mesh"].foot_ties[0]
     stub = next(p for p in coarse["mesh"].solids if p.name == ft.dependent_part)
     F, info = foot_tie.solid_map(ft, base.points, stub.points[ft.dependent_nodes])
-    assert info["coincident"] and F.shape == (3 * len(ft.dependent_nodes), 9 * len(ft.ring_nodes))
+    assert info["coincident"] and F.shape == (3 * len(ft.dependent_nodes), 3 * ft.ring_nodes.size)
     Fd = F.toarray()
     assert np.allclose(np.sort(np.abs(Fd), axis=1)[:, -1], 1.0, rtol=0, atol=1e-12)
     assert np.abs(Fd).sum(axis=1).max() < 1 + 1e-11
@@ -274,14 +274,15 @@ def test_foot_tie_supports_every_foot_point_on_a_shifted_lattice(coarse):
     rng = np.random.default_rng(3)
     for _ in range(3):
         t, w = rng.standard_normal(3) * 1e-6, rng.standard_normal(3) * 1e-4
-        ring_pts = base.points[ft.ring_nodes]                                     # (L, 3, 3)
+        ring_pts = base.points[ft.ring_nodes]                                     # (L, m, 3)
         u_ring = t + np.cross(w, ring_pts)
-        Av = foot_tie.line_maps(ft)                                               # (L, 3, 3, 5)
+        Av = foot_tie.line_maps(ft)                                               # (L, m, 3, 5)
         # line coordinates of the rigid motion: U = u(mid), tip = u(outer) − u(mid) along e_θ, e_z
         th = ft.line_theta
         e_t = np.stack([-np.sin(th), np.cos(th), np.zeros_like(th)], 1)
-        tip = (u_ring[:, 2] - u_ring[:, 1]) / (0.5 * ft.line_thickness[:, None])
-        q = np.column_stack([u_ring[:, 1], np.einsum("lc,lc->l", tip, e_t), tip[:, 2]])
+        mid = ft.ring_nodes.shape[1] // 2
+        tip = (u_ring[:, -1] - u_ring[:, mid]) / (0.5 * ft.line_thickness[:, None])
+        q = np.column_stack([u_ring[:, mid], np.einsum("lc,lc->l", tip, e_t), tip[:, 2]])
         np.testing.assert_allclose(np.einsum("ljcd,ld->ljc", Av, q), u_ring, rtol=0, atol=1e-14)
         # the distributing variant (ring not rigidified: its nodes' displacements are the coordinates)
         Fd, _ = foot_tie.foot_map(shell, ft, base.points, rigid_ring=False)
@@ -387,11 +388,12 @@ def _on_base_of(nom, mesh, src):
     (an imperfect foot), tied as the conforming reference ties it."""
     from gyrofem.meshes import base as bm
     stub = next(p for p in src.solids if p.name == "foot_stub")
-    bot = stub.points[np.asarray(src.foot_ties[0].dependent_nodes).reshape(-1, 3)]
-    part, ring, faces, _ = bm._base_part(nom, bot[:, 0, :2], bot[:, 1, :2], bot[:, 2, :2])
+    m = np.shape(src.foot_ties[0].ring_nodes)[1]                    # nodes per line, inner … outer
+    bot = stub.points[np.asarray(src.foot_ties[0].dependent_nodes).reshape(-1, m)]
+    part, ring, faces, _ = bm._base_part(nom, bot[:, 0, :2], bot[:, m // 2, :2], bot[:, -1, :2])
     tie = dataclasses.replace(mesh.foot_ties[0], ring_nodes=ring, faces=faces,
-                              line_theta=np.arctan2(bot[:, 1, 1], bot[:, 1, 0]),
-                              line_thickness=np.linalg.norm(bot[:, 2] - bot[:, 0], axis=1))
+                              line_theta=np.arctan2(bot[:, m // 2, 1], bot[:, m // 2, 0]),
+                              line_thickness=np.linalg.norm(bot[:, -1] - bot[:, 0], axis=1))
     return dataclasses.replace(mesh, solids=tuple(p for p in mesh.solids if p.name != "base") + (part,),
                                foot_ties=(tie,))
 
@@ -460,44 +462,60 @@ def test_ovality_split_is_the_reference_bases_own_as_much_as_the_walls(coarse):
     assert abs(split["X"] - (split["Y"] + split["Z"])) > 0.5 * split["X"]   # second order: no superposition
 
 
-def test_two_elements_across_the_ring_superelement_equals_the_solid_base(coarse):
-    """``[mesh] wall_ring_elements = 2`` (two hexahedra across the wall in the stub and in the
-    base's wall ring, five nodes per ring line): the superelement device (the wall's own stub
-    tied to the base's ring by ``foot_tie.solid_map``) equals the full hexahedral base (the
-    conforming solid model of the same junction) — the pair and its Bryan factor within 1e-5, as
-    with one element across; on a wall with a 1 % thickness harmonic (stub points µm off the
-    nominal ring) a rigid motion of the ring moves every stub node rigidly (1e-12: quad9
-    interpolation is exact for affine fields, on whichever of the two faces across holds it)."""
-    import math
-
+def test_one_element_across_with_the_rigid_fibre_superelement_equals_the_solid_base(coarse):
+    """The previous default junction (``wall_ring_elements = 1``, ``stub_tie = "rigid"``: three
+    nodes per ring line, the shell's rigid fibre on the stub's top): the superelement device
+    still equals the full hexahedral base — the pair and its Bryan factor within 1e-5."""
     from gyrofem import meshes
-    from gyrofem.fem.assembly import foot_tie
     from gyrofem.fem.assembly.assemble import assemble
-    from gyrofem.fem.case import Imperfections, ThicknessHarmonic
     from gyrofem.fem.solvers.modal import modal_analysis
-    case = dataclasses.replace(coarse["case"], mesh=dataclasses.replace(coarse["case"].mesh, wall_ring_elements=2))
+    case = dataclasses.replace(coarse["case"], mesh=dataclasses.replace(coarse["case"].mesh, wall_ring_elements=1,
+                                                                          stub_tie="rigid"))
     out = {}
     for model in ("solid", "superelement"):
         c = dataclasses.replace(case, base=dataclasses.replace(case.base, model=model))
         mesh = meshes.build(c)
+        assert all(t.coupling == "rigid" for t in mesh.ties if t.name in ("tie_base", "tie_stub"))
         m = assemble(mesh, c)
         out[model] = modal_analysis(c, mesh, m, n_modes=16)[2]
     a, b = out["superelement"], out["solid"]
     np.testing.assert_allclose(a["frequencies_hz"], b["frequencies_hz"], rtol=1e-5)
     assert a["bryan_factor"] == pytest.approx(b["bryan_factor"], rel=1e-5)
-    harm = dataclasses.replace(case, imperfections=Imperfections(
-        thickness_harmonics=(ThicknessHarmonic(4, 0.01, math.radians(10.0)),)))
-    mesh = meshes.build(harm)
-    ft = mesh.foot_ties[0]
-    base = next(p for p in mesh.solids if p.name == "base")
-    stub = next(p for p in mesh.solids if p.name == ft.dependent_part)
-    assert ft.ring_nodes.shape[1] == 5
-    x = stub.points[ft.dependent_nodes]
-    F, info = foot_tie.solid_map(ft, base.points, x)
-    assert not info["coincident"] and 0 < info["radial_excess"] < 0.1
-    ring_pts = base.points[ft.ring_nodes]
-    rng = np.random.default_rng(5)
-    for _ in range(3):
-        t, w = rng.standard_normal(3) * 1e-6, rng.standard_normal(3) * 1e-4
-        u = F @ (t + np.cross(w, ring_pts)).reshape(-1)
-        np.testing.assert_allclose(u.reshape(-1, 3), t + np.cross(w, x), rtol=0, atol=1e-12 * np.abs(u).max())
+
+
+@pytest.mark.parametrize("m", [3, 5, 7])
+def test_distributing_coupling_fits_rigid_fibres_and_loads_by_thickness_shares(coarse, m):
+    """The shell on the stub (fem/assembly/foot_tie.py ``distributing_map``), m = 2n + 1 nodes
+    per fibre: (1) the thickness weights integrate the quadratic shape functions exactly (Σ w = 1,
+    Σ w ζ = 0, Σ w ζ² = 1/3 = ½ ∫ ζ² dζ: Simpson's rule per element); (2) a face that moves as a
+    rigid fibre, u_l = A_l q, gives back q (1e-12); (3) virtual work: a force F on the shell node
+    loads the face nodes with w_l F (the consistent loads of a uniform traction), a moment with
+    loads ∝ w_l ζ_l (a linear traction) — Dᵀ of the map."""
+    from gyrofem.fem.assembly import foot_tie
+    from gyrofem.fem.elements.shell import surface_point_map
+    w = foot_tie.fibre_weights(m)
+    z = np.linspace(-1.0, 1.0, m)
+    assert w.sum() == pytest.approx(1.0, abs=1e-15) and abs(w @ z) < 1e-15
+    assert w @ z ** 2 == pytest.approx(1.0 / 3.0, rel=1e-14)
+    shell = coarse["mesh"].shell
+    foot = np.asarray(shell.node_sets["base_edge"])[:7]
+    Z = np.tile(z, (foot.size, 1))
+    D = foot_tie.distributing_map(shell, foot, Z)                               # (K, 5, 3m)
+    q = np.random.default_rng(3).standard_normal(5 * len(shell.top))
+    u = (surface_point_map(shell, np.repeat(foot, m), Z.ravel()) @ q).reshape(foot.size, 3 * m)
+    np.testing.assert_allclose(np.einsum("kij,kj->ki", D, u), q.reshape(-1, 5)[foot], rtol=0, atol=1e-12 * np.abs(q).max())
+    for k in range(foot.size):
+        for c in range(3):                  # a unit force along c on the shell node
+            f = np.zeros(5)
+            f[c] = 1.0
+            loads = (D[k].T @ f).reshape(m, 3)
+            np.testing.assert_allclose(loads[:, c], w, rtol=0, atol=1e-13)
+            assert np.abs(np.delete(loads, c, axis=1)).max() < 1e-13
+        for r in (3, 4):                    # a moment: loads ∝ w ζ, no resultant force
+            f = np.zeros(5)
+            f[r] = 1.0
+            loads = (D[k].T @ f).reshape(m, 3)
+            assert np.abs(loads.sum(axis=0)).max() < 1e-10 * np.abs(loads).max()
+            ratio = loads[z != 0] / (w * z)[z != 0][:, None]
+            np.testing.assert_allclose(ratio, np.broadcast_to(ratio[-1], ratio.shape), rtol=1e-10, atol=1e-10 * np.abs(ratio).max())
+            assert np.abs(loads[z == 0]).max() < 1e-10 * np.abs(loads).max()

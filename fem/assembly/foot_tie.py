@@ -77,14 +77,15 @@ ANGULAR_TOL = 1e-9
 
 
 def line_maps(tie) -> np.ndarray:
-    """(L, 3, 3, 5) A_v: u(ring node of line j at level l = ζ+1, component c) = A_v[j, l, c] · q_j."""
+    """(L, m, 3, 5) A_v: u(ring node of line j at level l, component c) = A_v[j, l, c] · q_j, the
+    line's m nodes at ζ_l = −1 … +1 evenly (m = 3, or 2n + 1 with n elements across the ring)."""
     th = np.asarray(tie.line_theta, float)
     h = np.asarray(tie.line_thickness, float)
-    L = th.size
+    L, m = np.shape(tie.ring_nodes)
     e_t = np.stack([-np.sin(th), np.cos(th), np.zeros(L)], axis=1)
     e_z = np.tile([0.0, 0.0, 1.0], (L, 1))
-    A = np.zeros((L, 3, 3, 5))
-    for lev, zeta in enumerate((-1.0, 0.0, 1.0)):
+    A = np.zeros((L, m, 3, 5))
+    for lev, zeta in enumerate(np.linspace(-1.0, 1.0, m)):
         A[:, lev, :, :3] = np.eye(3)
         A[:, lev, :, 3] = zeta * 0.5 * h[:, None] * e_t
         A[:, lev, :, 4] = zeta * 0.5 * h[:, None] * e_z
@@ -168,13 +169,10 @@ def foot_map(shell_mesh, tie, part_points: np.ndarray, rigid_ring: bool = True):
     foot = np.asarray(tie.shell_nodes, np.int64)
     K = foot.size
     ring = np.asarray(tie.ring_nodes, np.int64)
-    L = len(ring)
-    if ring.shape[1] != 3:
-        raise GyrofemInputError(f"tie '{tie.name}': the shell's foot needs one element across the base's wall ring "
-                                f"(3 nodes per line, not {ring.shape[1]}; mesh.wall_ring_elements = 1)")
+    L, m = ring.shape
     line_of = {}
     for j in range(L):
-        for lev in range(3):
+        for lev in range(m):
             line_of[int(ring[j, lev])] = (j, lev)
     faces = np.asarray(tie.faces, np.int64)
     if not all(int(n) in line_of for n in faces.ravel()):
@@ -374,9 +372,9 @@ def apply(T: sp.csr_matrix, shell_mesh, tie, part_points: np.ndarray, ring_rows:
     kept = np.flatnonzero(~dep)
     n_new = kept.size + 5 * L
     F, info = foot_map(shell_mesh, tie, part_points)
-    Av = line_maps(tie).reshape(L, 9, 5)                       # rows (level, comp)
+    Av = line_maps(tie).reshape(L, 3 * np.shape(tie.ring_nodes)[1], 5)   # rows (level, comp)
     rows = [kept, np.repeat(c_ring, 5)]
-    cols = [np.arange(kept.size), (kept.size + 5 * np.repeat(np.arange(L), 9)[:, None] + np.arange(5)).ravel()]
+    cols = [np.arange(kept.size), (kept.size + 5 * np.repeat(np.arange(L), Av.shape[1])[:, None] + np.arange(5)).ravel()]
     vals = [np.ones(kept.size), Av.reshape(-1)]
     Fc = F.tocoo()
     rows.append(c_foot[Fc.row]); cols.append(kept.size + Fc.col); vals.append(Fc.data)

@@ -965,6 +965,9 @@ def _read_mesh(root: _Table) -> MeshSpec:
             values[k] = t.string(k, d.stub_tie, choices=("rigid", "distributing"))
         else:
             values[k] = t.integer(k, getattr(d, k), minimum=1)
+    if t.has("stub_tie") and values["foot_stub_layers"] == 0:
+        t.fail("stub_tie", "the stub's tie needs a foot stub (foot_stub_layers ≥ 1; without one the shell's foot "
+                           "stands on the base's ring as rigid fibres)")
     if values["foot_stub_layers"] > 0 and values["foot_stub_height"] <= 0:
         t.fail("foot_stub_height", "a foot stub (foot_stub_layers ≥ 1) needs a height > 0 "
                                    "(foot_stub_layers = 0: the shell stands on the base)")

@@ -401,11 +401,12 @@ def build_own_base(case: Case, shell: ShellMesh):
 
 def build_wall_stub(case: Case, shell: ShellMesh):
     """The wall's foot below the shell (z ∈ [0, h_s], meshes.layout.foot_stub) as a hexahedron27
-    part "foot_stub" (the wall's material; the foot's own inner … outer points extruded vertically — below h_s the wall has no flats or plates, and its
-    thickness harmonics and ovality do not depend on z; layers graded from z = 0 by
-    CORNER_GRADING; ``[mesh] wall_ring_elements`` n across the wall), its rigid-fibre TieSet to the
-    shell's foot (z = h_s: the 2n + 1 nodes of each line at ζ = −1 … +1, exact, conforming) and
-    its (2N, 2n + 1) bottom nodes (z = 0; inner … mid … outer per lattice line)."""
+    part "foot_stub" (the wall's material; the foot's own inner … outer points extruded
+    vertically — below h_s the wall has no flats or plates, and its thickness harmonics and
+    ovality do not depend on z; layers graded from z = 0 by CORNER_GRADING; ``[mesh]
+    wall_ring_elements`` n across the wall), its TieSet to the shell's foot (z = h_s: the 2n + 1
+    nodes of each line at ζ = −1 … +1; coupling ``[mesh] stub_tie``) and its (2N, 2n + 1) bottom
+    nodes (z = 0; inner … mid … outer per lattice line)."""
     layers, height = foot_stub(case)
     foot = np.asarray(shell.node_sets["base_edge"], dtype=np.int64)
     nw = case.mesh.wall_ring_elements

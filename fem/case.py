@@ -204,7 +204,8 @@ class MeshSpec:
     foot_stub_layers: int = 4       # the wall's foot as hexahedron27 layers on the base (0: the shell stands on the disk)
     foot_stub_height: float = 1.25e-3  # [m] its height: the wall's shell starts there, tied on the stub's top
     wall_ring_elements: int = 2     # hexahedra across the wall's thickness in the base's wall ring and the stub
-    stub_tie: str = "distributing"  # the shell on the stub's top: "distributing" or "rigid" fibre (fem/assembly/foot_tie.py)
+    stub_tie: str = "distributing"  # the shell on the stub's top: "distributing" or "rigid" fibre (fem/assembly/foot_tie.py;
+                                    # unused without a stub, like foot_stub_height)
     curved_margin: float = 0.15     # patch margin around a curved-bonded ceramic / its size
     flat_step: float = 1e-4         # [m] if > 0: length of the ramp that stands for a flat's axial end step
                                     # (0: one regular element row, 5.5 Hz stiffer on n = 2; validation/REFERENCES.md §4)
@@ -965,9 +966,6 @@ def _read_mesh(root: _Table) -> MeshSpec:
             values[k] = t.string(k, d.stub_tie, choices=("rigid", "distributing"))
         else:
             values[k] = t.integer(k, getattr(d, k), minimum=1)
-    if t.has("stub_tie") and values["foot_stub_layers"] == 0:
-        t.fail("stub_tie", "the stub's tie needs a foot stub (foot_stub_layers ≥ 1; without one the shell's foot "
-                           "stands on the base's ring as rigid fibres)")
     if values["foot_stub_layers"] > 0 and values["foot_stub_height"] <= 0:
         t.fail("foot_stub_height", "a foot stub (foot_stub_layers ≥ 1) needs a height > 0 "
                                    "(foot_stub_layers = 0: the shell stands on the base)")

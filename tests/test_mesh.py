@@ -509,8 +509,8 @@ def test_foot_stub_replaces_the_walls_foot(across):
     with pytest.raises(GyrofemInputError, match="foot_stub_height"):
         load_case_text("[mesh]\nfoot_stub_layers = 2\nfoot_stub_height = 0.0\n")
     assert load_case_text("[mesh]\nfoot_stub_layers = 0\n").mesh.foot_stub_layers == 0
-    with pytest.raises(GyrofemInputError, match="mesh.stub_tie"):
-        load_case_text('[mesh]\nfoot_stub_layers = 0\nstub_tie = "rigid"\n')
+    # like foot_stub_height, stub_tie stays valid without a stub (the reference case file sets it)
+    assert load_case_text('[mesh]\nfoot_stub_layers = 0\nstub_tie = "rigid"\n').mesh.stub_tie == "rigid"
     with pytest.raises(GyrofemInputError, match="mesh.stub_tie"):
         load_case_text('[mesh]\nstub_tie = "glued"\n')
     # without a stub the shell's foot stands on the ring (rigid-fibre lines of 2n + 1 nodes)

@@ -77,14 +77,15 @@ ANGULAR_TOL = 1e-9
 
 
 def line_maps(tie) -> np.ndarray:
-    """(L, 3, 3, 5) A_v: u(ring node of line j at level l = ζ+1, component c) = A_v[j, l, c] · q_j."""
+    """(L, m, 3, 5) A_v: u(ring node of line j at level l, component c) = A_v[j, l, c] · q_j, the
+    line's m nodes at ζ_l = −1 … +1 evenly (m = 3, or 2n + 1 with n elements across the ring)."""
     th = np.asarray(tie.line_theta, float)
     h = np.asarray(tie.line_thickness, float)
-    L = th.size
+    L, m = np.shape(tie.ring_nodes)
     e_t = np.stack([-np.sin(th), np.cos(th), np.zeros(L)], axis=1)
     e_z = np.tile([0.0, 0.0, 1.0], (L, 1))
-    A = np.zeros((L, 3, 3, 5))
-    for lev, zeta in enumerate((-1.0, 0.0, 1.0)):
+    A = np.zeros((L, m, 3, 5))
+    for lev, zeta in enumerate(np.linspace(-1.0, 1.0, m)):
         A[:, lev, :, :3] = np.eye(3)
         A[:, lev, :, 3] = zeta * 0.5 * h[:, None] * e_t
         A[:, lev, :, 4] = zeta * 0.5 * h[:, None] * e_z
@@ -92,11 +93,12 @@ def line_maps(tie) -> np.ndarray:
 
 
 def free_line_maps(tie) -> np.ndarray:
-    """(L, 3, 3, 9): the identity — a line's coordinates are its three nodes' displacements (the
-    ring not rigidified: a distributing coupling, ``rigid_ring=False``)."""
-    L = len(tie.ring_nodes)
-    A = np.zeros((L, 3, 3, 9))
-    for lev in range(3):
+    """(L, m, 3, 3m): the identity — a line's coordinates are its m nodes' displacements (the
+    ring not rigidified: a distributing coupling, ``rigid_ring=False``; m = 3, or 2n + 1 with n
+    elements across the ring, ``[mesh] wall_ring_elements``)."""
+    L, m = np.shape(tie.ring_nodes)
+    A = np.zeros((L, m, 3, 3 * m))
+    for lev in range(m):
         for c in range(3):
             A[:, lev, c, 3 * lev + c] = 1.0
     return A
@@ -123,7 +125,14 @@ def locate(points_xy: np.ndarray, faces: np.ndarray, nodes_xy: np.ndarray):
     phi_p = np.arctan2(points_xy[:, 1], points_xy[:, 0])
     relp = (phi_p[:, None] - phi_c[None, :] + np.pi) % (2 * np.pi) - np.pi     # (P, F)
     outside = np.maximum(np.maximum(lo[None] - relp, relp - hi[None]), 0.0)        # 0 inside the span
-    face = np.argmin(outside + 1e-3 * np.abs(relp - 0.5 * (lo + hi)[None]) * (outside > 0), axis=1)
+    key = outside + 1e-3 * np.abs(relp - 0.5 * (lo + hi)[None]) * (outside > 0)
+    # several faces across the ring (``[mesh] wall_ring_elements`` > 1) share an angular span: of
+    # those, the one whose radial span holds the point (or, for µm-moved points, the nearest)
+    r_corner = np.linalg.norm(X[:, :4], axis=2)
+    r_lo, r_hi = r_corner.min(axis=1), r_corner.max(axis=1)
+    r_p = np.linalg.norm(points_xy, axis=1)
+    rad_out = np.maximum(np.maximum(r_lo[None] - r_p[:, None], r_p[:, None] - r_hi[None]), 0.0) / (r_hi - r_lo)[None]
+    face = np.argmin(np.where(key <= key.min(axis=1, keepdims=True) + 1e-12, rad_out, np.inf), axis=1)
     miss = outside[np.arange(P), face]
     if miss.max(initial=0.0) > 1e-9:
         bad = int(np.argmax(miss))
@@ -160,10 +169,10 @@ def foot_map(shell_mesh, tie, part_points: np.ndarray, rigid_ring: bool = True):
     foot = np.asarray(tie.shell_nodes, np.int64)
     K = foot.size
     ring = np.asarray(tie.ring_nodes, np.int64)
-    L = len(ring)
+    L, m = ring.shape
     line_of = {}
     for j in range(L):
-        for lev in range(3):
+        for lev in range(m):
             line_of[int(ring[j, lev])] = (j, lev)
     faces = np.asarray(tie.faces, np.int64)
     if not all(int(n) in line_of for n in faces.ravel()):
@@ -247,13 +256,14 @@ def solid_map(tie, part_points: np.ndarray, dep_points: np.ndarray):
     ``dep_points`` (K, 3)): each dependent node follows the ring faces' field at its point,
     u(X_k) = Σ_a N_a(ξ_k, η_k) u_a (3 DOFs per node, isoparametric interpolation on the face that
     holds the point's angle; (ξ, η) as in ``locate``, radial extrapolation up to
-    ``MAX_RADIAL_EXTRAPOLATION`` for µm-moved points). Returns (F (3K × 9L) sparse on the lines'
-    free coordinates 9j + 3·level + c, as ``free_line_maps``; info). Exact for every motion the
+    ``MAX_RADIAL_EXTRAPOLATION`` for µm-moved points). Returns (F (3K × 3mL) sparse on the lines'
+    free coordinates 3mj + 3·level + c, as ``free_line_maps``, m = the ring's nodes per line:
+    2n + 1 for n elements across the ring; info). Exact for every motion the
     faces represent; where the points coincide with ring nodes, F merges them (N_a = δ)."""
     from gyrofem.fem.elements.shell_basis import shape_functions
     ring = np.asarray(tie.ring_nodes, np.int64)
-    L = len(ring)
-    line_of = {int(ring[j, lev]): (j, lev) for j in range(L) for lev in range(3)}
+    L, m = ring.shape
+    line_of = {int(ring[j, lev]): (j, lev) for j in range(L) for lev in range(m)}
     faces = np.asarray(tie.faces, np.int64)
     if not all(int(n) in line_of for n in faces.ravel()):
         raise GyrofemInputError(f"tie '{tie.name}': a face node is not on a ring line")
@@ -263,11 +273,11 @@ def solid_map(tie, part_points: np.ndarray, dep_points: np.ndarray):
                                               ("the stub", "a stub node"))
     N, _, _ = shape_functions(xi, eta)                                  # (K, 9)
     K = len(dep_points)
-    col = 9 * face_line[face] + 3 * face_lev[face]                      # (K, 9)
+    col = 3 * m * face_line[face] + 3 * face_lev[face]                  # (K, 9)
     rows = (3 * np.arange(K)[:, None, None] + np.arange(3)[None, None, :]) * np.ones((1, 9, 1), np.int64)
     cols = col[:, :, None] + np.arange(3)[None, None, :]
     vals = np.repeat(N[:, :, None], 3, axis=2)
-    F = sp.csr_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * K, 9 * L))
+    F = sp.csr_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * K, 3 * m * L))
     F.sum_duplicates()
     F.eliminate_zeros()
     lc = np.stack([xi, eta], axis=1)
@@ -291,7 +301,7 @@ def _plain_columns(T, rows, what, name):
 def apply_solid(T: sp.csr_matrix, tie, part_points: np.ndarray, dep_points: np.ndarray, ring_rows: np.ndarray,
                 dep_rows: np.ndarray):
     """T → T' with the dependent solid nodes' columns eliminated by ``solid_map`` (the ring keeps
-    its own columns). ``ring_rows`` (L, 3, 3) and ``dep_rows`` (K, 3): physical rows."""
+    its own columns). ``ring_rows`` (L, m, 3) and ``dep_rows`` (K, 3): physical rows."""
     T = sp.csr_matrix(T)
     c_ring = _plain_columns(T, np.asarray(ring_rows, np.int64).ravel(), "base's wall ring", tie.name)
     c_dep = _plain_columns(T, np.asarray(dep_rows, np.int64).ravel(), "stub's bottom", tie.name)
@@ -362,11 +372,94 @@ def apply(T: sp.csr_matrix, shell_mesh, tie, part_points: np.ndarray, ring_rows:
     kept = np.flatnonzero(~dep)
     n_new = kept.size + 5 * L
     F, info = foot_map(shell_mesh, tie, part_points)
-    Av = line_maps(tie).reshape(L, 9, 5)                       # rows (level, comp)
+    Av = line_maps(tie).reshape(L, 3 * np.shape(tie.ring_nodes)[1], 5)   # rows (level, comp)
     rows = [kept, np.repeat(c_ring, 5)]
-    cols = [np.arange(kept.size), (kept.size + 5 * np.repeat(np.arange(L), 9)[:, None] + np.arange(5)).ravel()]
+    cols = [np.arange(kept.size), (kept.size + 5 * np.repeat(np.arange(L), Av.shape[1])[:, None] + np.arange(5)).ravel()]
     vals = [np.ones(kept.size), Av.reshape(-1)]
     Fc = F.tocoo()
     rows.append(c_foot[Fc.row]); cols.append(kept.size + Fc.col); vals.append(Fc.data)
     S = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n_new))
     return (T @ S).tocsr(), info
+
+
+def fibre_weights(m: int) -> np.ndarray:
+    """(m,) the thickness weights of a line of m = 2n + 1 evenly spaced nodes (n quadratic
+    elements across, ζ from −1 to +1): w_i = ½ ∫ N_i(ζ) dζ, the share of a uniform traction
+    each node carries (1/6, 4/6, 1/6 of each element's length, normalised to Σ w = 1)."""
+    if m < 3 or m % 2 == 0:
+        raise ValueError(f"a fibre needs 2n + 1 ≥ 3 nodes, got {m}")
+    n = (m - 1) // 2
+    w = np.zeros(m)
+    for e in range(n):
+        w[2 * e:2 * e + 3] += np.array([1.0, 4.0, 1.0]) / (6.0 * n)
+    return w
+
+
+def distributing_map(shell_mesh, shell_nodes: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """(K, 5, 3m): the distributing coupling of a shell edge to a solid face (the shell on the
+    wall's stub, ``TieSet.coupling = "distributing"``). Shell node k's 5 DOFs are the rigid-fibre
+    motion that fits its m solid nodes (at ζ_l = −1 … +1 on its fibre) in the weighted least-squares
+    sense::
+
+        q_k = argmin Σ_l w_l |A_kl q − u_l|²  =  (A_kᵀ W A_k)⁻¹ A_kᵀ W [u_1; …; u_m]
+
+    A_kl (3 × 5) the shell's surface-point map at ζ_l (``fem.elements.shell.surface_point_map``),
+    W = diag(w_l) ⊗ I₃, w = ``fibre_weights`` (the nodes' shares of the thickness). So the
+    shell's translation is the weighted mean of the face's motion and its two rotations the
+    weighted first moment (for a straight fibre about its mid point: Σ w_l ζ_l u_l / Σ w_l ζ_l²
+    times 2/h); the face itself stays free to stretch (its Poisson thickness change) and warp,
+    which the rigid-fibre tie forbids. Exact (q_k recovered) when the face moves as a rigid fibre.
+    Virtual work: the shell edge's force and moment resultants go to the face nodes in proportion
+    to w_l and w_l ζ_l (the consistent loads of a uniform and a linear traction), so no energy is
+    created or lost at the interface. ``shell_nodes`` (K,), ``zeta`` (K, m), ascending per row."""
+    from gyrofem.fem.elements.shell import DOFS_PER_NODE, surface_point_map
+    foot = np.asarray(shell_nodes, np.int64)
+    z = np.asarray(zeta, float)
+    K, m = z.shape
+    w = np.repeat(fibre_weights(m), 3)                                   # (3m,)
+    A = surface_point_map(shell_mesh, np.repeat(foot, m), z.ravel()).tocsr()
+    cols = (DOFS_PER_NODE * foot[:, None] + np.arange(DOFS_PER_NODE)).ravel()
+    Ad = A[:, cols].toarray().reshape(K, 3 * m, K, DOFS_PER_NODE)[np.arange(K), :, np.arange(K), :]   # (K, 3m, 5)
+    AtW = np.transpose(Ad, (0, 2, 1)) * w[None, None, :]                # (K, 5, 3m)
+    return np.linalg.solve(AtW @ Ad, AtW)
+
+
+def apply_distributing(T: sp.csr_matrix, shell_mesh, tie, solid_offset: int):
+    """T → T' with the shell nodes of the distributing TieSet ``tie`` eliminated: their 5 DOF
+    columns replaced by ``distributing_map`` of the tie's solid nodes' columns (physical rows
+    ``solid_offset`` + 3·node + c). Every such row, and the shell nodes' rows, must be a plain copy
+    of one column of T (no other constraint on them)."""
+    from gyrofem.fem.elements.shell import DOFS_PER_NODE
+    T = sp.csr_matrix(T)
+    sn = np.asarray(tie.shell_nodes, np.int64)
+    so = np.asarray(tie.solid_nodes, np.int64)
+    zt = np.asarray(tie.zeta, float)
+    foot, inv = np.unique(sn, return_inverse=True)
+    K = foot.size
+    if sn.size % K or np.any(np.bincount(inv) != sn.size // K):
+        raise GyrofemInputError(f"tie '{tie.name}': a distributing tie needs the same number of solid nodes per shell node")
+    m = sn.size // K
+    order = np.lexsort((zt, inv))
+    so, zt = so[order].reshape(K, m), zt[order].reshape(K, m)
+    if not np.allclose(zt, np.linspace(-1.0, 1.0, m)[None, :], rtol=0, atol=1e-12):
+        raise GyrofemInputError(f"tie '{tie.name}': a distributing tie needs its solid nodes evenly spaced from ζ = −1 to +1")
+    D = distributing_map(shell_mesh, foot, zt)                           # (K, 5, 3m)
+    c_foot = _plain_columns(T, (DOFS_PER_NODE * foot[:, None] + np.arange(DOFS_PER_NODE)).ravel(),
+                            "shell's tied edge", tie.name).reshape(K, DOFS_PER_NODE)
+    c_sol = _plain_columns(T, (solid_offset + 3 * so[:, :, None] + np.arange(3)).ravel(),
+                           "solid's tied face", tie.name).reshape(K, 3 * m)
+    n = T.shape[1]
+    dep = np.zeros(n, bool)
+    dep[c_foot.ravel()] = True
+    if dep.sum() != c_foot.size or np.isin(c_sol, c_foot).any():
+        raise GyrofemInputError(f"tie '{tie.name}': shell and solid DOFs share a column")
+    kept = np.flatnonzero(~dep)
+    new_of = -np.ones(n, np.int64)
+    new_of[kept] = np.arange(kept.size)
+    r = np.broadcast_to(c_foot[:, :, None], D.shape)
+    c = np.broadcast_to(new_of[c_sol][:, None, :], D.shape)
+    S = sp.csr_matrix((np.concatenate([np.ones(kept.size), D.ravel()]),
+                       (np.concatenate([kept, r.ravel()]), np.concatenate([np.arange(kept.size), c.ravel()]))),
+                      shape=(n, kept.size))
+    S.eliminate_zeros()
+    return (T @ S).tocsr(), {"shell_nodes": int(K), "nodes_per_fibre": int(m), "coupling": "distributing"}

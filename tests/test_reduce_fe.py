@@ -260,9 +260,10 @@ def test_open_net_modes_on_the_shorted_modal_factor_equal_a_direct_factorization
     neg(K_o − eM) = neg(K − eM) + pos(C_oo + Θ_oᵀ(K − eM)⁻¹Θ_o) − r. Independent reference: K_o
     formed explicitly (fem.solvers.harmonic.stiffness_with_conditions) and solved by SciPy's
     shift-invert Lanczos at σ = 0 on its own SuperLU factorization (another factorization, another
-    library, another start), and the count by the inertia of an LDLᵀ of K_o − eM formed
+    library, another start; its eigenvalues taken as the Rayleigh quotients of its vectors on the
+    formed matrices), and the count by the inertia of an LDLᵀ of K_o − eM formed
     explicitly at the solve's upper band edge e. Tolerances: the 8 modes the pair is chosen
-    from and the reduced model's pair to 1e-10 relative (both solves converge to ~1e-13); the
+    from and the reduced model's pair to 1e-10 relative (measured backward errors on the formed K_o: 1e-11 for the product's vectors, up to 3e-10 for SciPy's); the
     count exact."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
@@ -279,8 +280,12 @@ def test_open_net_modes_on_the_shorted_modal_factor_equal_a_direct_factorization
     modes = solve_modes(model.M, model.K, 20)               # nets shorted; σ = 0, its LDLᵀ kept
     K_o = stiffness_with_conditions(model, {name: ("open" if c == "open" else "shorted") for name, c in conds.items()})
     M = sp.csr_matrix(model.M)
-    lam_direct = np.sort(spla.eigsh(sp.csc_matrix(K_o), k=30, M=sp.csc_matrix(M), sigma=0.0, which="LM",
-                                    tol=1e-13, v0=np.ones(model.ndof) + np.arange(model.ndof) / model.ndof)[0])
+    lam_arpack, V = spla.eigsh(sp.csc_matrix(K_o), k=30, M=sp.csc_matrix(M), sigma=0.0, which="LM",
+                               tol=1e-13, v0=np.ones(model.ndof) + np.arange(model.ndof) / model.ndof)
+    # SciPy's eigenvalues on SuperLU carry backward errors up to ~3e-10 here (measured: its value
+    # and its own vector's Rayleigh quotient differed by 1.04e-10 on mode 5); the Rayleigh
+    # quotients of its vectors on the formed K_o, M are accurate to the square of the vectors' error
+    lam_direct = np.sort(np.einsum("ij,ij->j", V, K_o @ V) / np.einsum("ij,ij->j", V, M @ V))
     f_direct = np.sqrt(lam_direct) / (2 * np.pi)
     red = two_mode(model, damping={"quality_factor": Q_FACTOR}, modes=modes)
     assert red.meta["reused_modal_factor"]

@@ -419,7 +419,14 @@ def distributing_map(shell_mesh, shell_nodes: np.ndarray, zeta: np.ndarray) -> n
     w = np.repeat(fibre_weights(m), 3)                                   # (3m,)
     A = surface_point_map(shell_mesh, np.repeat(foot, m), z.ravel()).tocsr()
     cols = (DOFS_PER_NODE * foot[:, None] + np.arange(DOFS_PER_NODE)).ravel()
-    Ad = A[:, cols].toarray().reshape(K, 3 * m, K, DOFS_PER_NODE)[np.arange(K), :, np.arange(K), :]   # (K, 3m, 5)
+    # each point's rows hold only its own node's 5 columns: gather the (K, 3m, 5) blocks from the
+    # nonzeros (a dense (3mK × 5K) copy would grow with K²)
+    Ac = A[:, cols].tocoo()
+    k_row, k_col = Ac.row // (3 * m), Ac.col // DOFS_PER_NODE
+    if np.any(k_row != k_col):
+        raise ValueError("distributing_map: a surface point depends on another node's DOFs")
+    Ad = np.zeros((K, 3 * m, DOFS_PER_NODE))
+    np.add.at(Ad, (k_row, Ac.row % (3 * m), Ac.col % DOFS_PER_NODE), Ac.data)             # (K, 3m, 5)
     AtW = np.transpose(Ad, (0, 2, 1)) * w[None, None, :]                # (K, 5, 3m)
     return np.linalg.solve(AtW @ Ad, AtW)
 

@@ -490,7 +490,7 @@ def _hermitian_ok(F) -> bool:
     return F.perturbed_pivots == 0
 
 
-class _RealFormFactor(LDLFactor):
+class _RealFormFactor:
     """The factorization of a real form R = [[A, B], [−B, A]] (2h DOFs) through the complex
     Hermitian LDLᴴ of H = A − iB (h DOFs, :class:`fem.solvers.factor.HermitianLDLFactor`).
 
@@ -499,12 +499,11 @@ class _RealFormFactor(LDLFactor):
     blocks 0 < k < N/2 are real forms; on the default base's k = 2 block (PARDISO on one thread,
     shared machine; bench/superelement.py ``--floor`` repeats it) the LDLᴴ took 2.9 s user
     against 5.0 s for the real LDLᵀ, 301 against 501 MB, the constraint modes 1.0 against 2.4 s,
-    single solves the same (0.052 against 0.056 s). A subclass of LDLFactor in name only
-    (``fem.solvers.eigen.sturm_count`` reuses the ordering of an LDLFactor through ``sibling``);
-    it holds no PARDISO handle of its own."""
+    single solves the same (0.052 against 0.056 s). It offers what the eigen-solver uses of a
+    factor (``solve``, ``inertia``, ``perturbed_pivots``, ``sibling`` for the Sturm count,
+    :func:`fem.solvers.eigen.sturm_count`) and holds no PARDISO handle of its own."""
 
-    def __init__(self, H, h: int):               # noqa: D107 - no LDLFactor.__init__: no handle
-        self._alive = False
+    def __init__(self, H, h: int):
         self.hermitian, self.h = H, h
         self.n = 2 * h
         self.shape = (self.n, self.n)
@@ -537,9 +536,6 @@ class _RealFormFactor(LDLFactor):
             return
         with self.hermitian.sibling(_complex_half(B, self.h)) as F:
             yield None if F is None or not _hermitian_ok(F) else _RealFormFactor(F, self.h)
-
-    def __del__(self):
-        pass
 
 
 def _real_form_order(basis: CyclicBasis, k: int):

@@ -171,12 +171,12 @@ class ShiftInvert:
 
 def sturm_count(K, M, lam: float, update: LowRankUpdate | None = None, like=None) -> int:
     """Number of eigenvalues of (K + U C⁻¹ Uᵀ) φ = λ M φ below ``lam`` (one LDLᵀ of K − lam M;
-    ``like``: an :class:`LDLFactor` of K − σM whose ordering and symbolic analysis are reused
-    when the pattern is the same — :meth:`LDLFactor.sibling`; with the update, the Haynsworth
-    count of the module docstring on that factor)."""
+    ``like``: a factor of K − σM with a ``sibling`` method (:meth:`LDLFactor.sibling`: its
+    ordering and symbolic analysis reused when the pattern is the same); with the update, the
+    Haynsworth count of the module docstring on that factor)."""
     A = shifted(K, M, lam)
     like = getattr(like, "ldl", like)
-    if isinstance(like, LDLFactor):
+    if callable(getattr(like, "sibling", None)):
         with like.sibling(A) as F:
             if F is not None:
                 return ShiftInvert(K, M, lam, update, factor=F).count_below
